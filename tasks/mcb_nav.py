@@ -1,0 +1,329 @@
+"""Mapless LiDAR navigation with a multi-collision reset budget (MCB)."""
+
+from __future__ import annotations
+
+import hashlib
+import os
+import tempfile
+from pathlib import Path
+from typing import Any
+
+import numpy as np
+import sapien
+import torch
+from mani_skill.envs.sapien_env import BaseEnv
+from mani_skill.utils.registration import register_env
+from mani_skill.utils.structs.types import GPUMemoryConfig, SimConfig
+
+from agents import MobileBase
+
+from .geometry import Layout, prism_mesh
+from .lidar import cast_rays
+from .scenes import FAMILIES
+
+MESH_CACHE = Path(tempfile.gettempdir()) / "mcb_maniskill_meshes"
+
+
+def _mesh_file(polygon: np.ndarray, height: float) -> str:
+    """Write (once) the prism of a convex polygon as an .obj and return its path.
+
+    SAPIEN convex collision shapes load from files; files are content-addressed and
+    written atomically, so parallel worker processes can share the cache.
+    """
+    data = np.round(polygon, 6).astype(np.float64).tobytes() + np.float64(height).tobytes()
+    path = MESH_CACHE / f"{hashlib.sha1(data).hexdigest()}.obj"
+    if not path.exists():
+        MESH_CACHE.mkdir(parents=True, exist_ok=True)
+        tmp = path.with_suffix(f".{os.getpid()}.tmp.obj")
+        prism_mesh(polygon, height).export(tmp)
+        os.replace(tmp, path)
+    return str(path)
+
+
+def _pad(rows: list[np.ndarray], width: int, device: torch.device) -> tuple[torch.Tensor, ...]:
+    """Stack ragged ``[R_i, width]`` arrays into ``[N, max R, width]`` plus a validity mask."""
+    longest = max(len(r) for r in rows)
+    out = np.zeros((len(rows), longest, width), dtype=np.float32)
+    valid = np.zeros((len(rows), longest), dtype=bool)
+    for i, r in enumerate(rows):
+        out[i, : len(r)] = r
+        valid[i, : len(r)] = True
+    return torch.from_numpy(out).to(device), torch.from_numpy(valid).to(device)
+
+
+def wrap_angle(angle: torch.Tensor) -> torch.Tensor:
+    """Wrap angles to (-pi, pi]."""
+    return torch.atan2(torch.sin(angle), torch.cos(angle))
+
+
+@register_env("MCBNav-v0", max_episode_steps=200)
+class MCBNavEnv(BaseEnv):
+    """
+    **Task Description:**
+    A planar mobile base (default: TurtleBot2-sized disk) drives to a goal in a walled
+    arena cluttered with mesh obstacles, observing only a 2-D LiDAR, the goal in its
+    body frame and its own velocity. A collision is penalised and counted; the robot
+    keeps driving in the same scene until it has collided ``collision_budget`` (K)
+    times. K = 1 is the conventional single-collision reset.
+
+    Observation (``obs_mode="state"``, flat, batch-first): ``[l_1..l_m, d_goal,
+    phi_goal, v, w]`` with LiDAR ranges in metres clipped to ``lidar_range``, the goal
+    distance and bearing (body frame, wrapped to (-pi, pi]; the wrap sits directly behind
+    the robot, where turning either way is equally right, so it is kept as the paper's
+    single angle), and the measured forward velocity and yaw rate.
+
+    Reward: +10 on reaching the goal, -10 on a collision, else
+    ``PROGRESS_SCALE * (d_t - d_{t+1})``. A step that both collides and enters the goal
+    counts as a collision.
+
+    **Randomizations:**
+    - layouts (arena 5 m x 5 m, obstacle family of the env id) are generated per
+      parallel env from ``(layout_seed, layout_offset + env index)`` and persist across
+      resets: the same seed gives the same layout, different envs different layouts;
+    - on every global reset: a start position and goal on the collision-free reachable
+      region, at least ``MIN_START_GOAL_DISTANCE`` apart, and a uniform start heading.
+
+    **Success Conditions:**
+    - the base centre is within ``GOAL_RADIUS`` of the goal without a collision.
+
+    **Termination:** ``terminated = success | budget_exhausted``; truncation at 200 steps.
+
+    **Defaults and why:**
+    - control at 5 Hz (0.2 s, at most 0.1 m per step), physics at 20 Hz: 200 steps are
+      40 s, enough for a 5 m detour at the 0.5 m/s top speed, and the step is cheap;
+    - 36 beams over 360 degrees, 4 m range: the arena diagonal is 7 m, so far walls read
+      as "free", the agent must use the goal signal, as in mapless navigation;
+    - five or more obstacles plus a narrow passage 0.5 m wide (the robot is 0.36 m) and a
+      wide one: random early policies collide often, especially in the narrow passage;
+    - goal radius 0.3 m, minimum start-goal distance 2 m: goals are never trivially
+      close, yet reachable in well under 200 steps (about 30 steps at top speed);
+    - progress scale 5: crossing 2 m earns +10 of shaping, on the same scale as the
+      terminal rewards, which lets SAC learn within about 50,000 steps;
+    - collision = net contact force on the base link above 1 N (the base floats, so any
+      contact is an obstacle or a wall), or a geometric overlap of the footprint with the
+      layout's edges deeper than 5 mm (a backstop for the GPU contact query).
+    """
+
+    SUPPORTED_ROBOTS = ["turtlebot2"]
+    SUPPORTED_REWARD_MODES = ["dense", "none"]
+    agent: MobileBase
+
+    LAYOUT_FAMILY = "train"
+    ARENA_HALF_SIZE = 2.5
+    GOAL_RADIUS = 0.3
+    MIN_START_GOAL_DISTANCE = 2.0
+    SPAWN_MARGIN = 0.12
+    MAX_SPAWN_POINTS = 1024
+    SUCCESS_REWARD = 10.0
+    COLLISION_REWARD = -10.0
+    PROGRESS_SCALE = 5.0
+    CONTACT_FORCE_THRESHOLD = 1.0
+    PENETRATION_TOLERANCE = 0.005
+
+    def __init__(
+        self,
+        *args,
+        robot_uids: str = "turtlebot2",
+        collision_budget: int = 1,
+        num_beams: int = 36,
+        lidar_range: float = 4.0,
+        layout_seed: int = 0,
+        layout_offset: int = 0,
+        **kwargs,
+    ):
+        if isinstance(collision_budget, bool) or int(collision_budget) != collision_budget:
+            raise ValueError(f"collision_budget must be an integer >= 1, got {collision_budget!r}")
+        if collision_budget < 1:
+            raise ValueError(f"collision_budget must be >= 1 (K=1 is SCR), got {collision_budget}")
+        if num_beams < 1 or lidar_range <= 0:
+            raise ValueError(f"need num_beams >= 1 and lidar_range > 0, got {num_beams}, {lidar_range}")
+        if robot_uids not in self.SUPPORTED_ROBOTS:
+            raise ValueError(f"unknown robot {robot_uids!r}; supported: {self.SUPPORTED_ROBOTS}")
+        self.collision_budget = int(collision_budget)
+        self.num_beams = int(num_beams)
+        self.lidar_range = float(lidar_range)
+        self.layout_seed = int(layout_seed)
+        self.layout_offset = int(layout_offset)
+        super().__init__(*args, robot_uids=robot_uids, **kwargs)
+
+    @property
+    def _default_sim_config(self):
+        return SimConfig(
+            sim_freq=20,
+            control_freq=5,
+            spacing=2 * self.ARENA_HALF_SIZE + 2.0,
+            gpu_memory_config=GPUMemoryConfig(max_rigid_contact_count=2**20, max_rigid_patch_count=2**18),
+        )
+
+    @property
+    def _default_sensor_configs(self):
+        return []
+
+    @property
+    def _default_human_render_camera_configs(self):
+        return []
+
+    def _load_agent(self, options: dict):
+        super()._load_agent(options, sapien.Pose())
+
+    def _load_scene(self, options: dict):
+        self.layouts: list[Layout] = []
+        spawn_rows = []
+        radius = self.agent.footprint.bounding_radius
+        for i in range(self.num_envs):
+            rng = np.random.default_rng([self.layout_seed, self.layout_offset + i])
+            layout = FAMILIES[self.LAYOUT_FAMILY](rng, self.ARENA_HALF_SIZE)
+            free = layout.free_points(radius, self.SPAWN_MARGIN)
+            if len(free) > self.MAX_SPAWN_POINTS:
+                free = free[rng.choice(len(free), self.MAX_SPAWN_POINTS, replace=False)]
+            spawn_rows.append(self._spawn_pairs(free, i))
+            self.layouts.append(layout)
+            self._build_layout_actor(layout, i)
+        self.segments, self.segment_valid = _pad([lay.segments() for lay in self.layouts], 4, self.device)
+        spawn, self.spawn_valid = _pad(spawn_rows, 3, self.device)
+        self.spawn_xy, self.spawn_has_partner = spawn[..., :2], spawn[..., 2] > 0
+        beams = torch.arange(self.num_beams, device=self.device) * (2 * torch.pi / self.num_beams)
+        self.beam_angles = beams
+        n = self.num_envs
+        self.goal = torch.zeros(n, 2, device=self.device)
+        self.collision_count = torch.zeros(n, dtype=torch.int32, device=self.device)
+        self.goal_distance = torch.zeros(n, device=self.device)
+        self._events = self._no_events()
+
+    def _spawn_pairs(self, free: np.ndarray, env_index: int) -> np.ndarray:
+        """Spawn points ``[F, 3]``: x, y and whether a goal at least the minimum distance
+        away exists; raises if the layout leaves no such start/goal pair."""
+        far = np.linalg.norm(free[:, None] - free[None], axis=-1).max(axis=1, initial=0.0)
+        has_partner = far >= self.MIN_START_GOAL_DISTANCE
+        if not has_partner.any():
+            raise ValueError(
+                f"layout {env_index} (seed {self.layout_seed}, offset {self.layout_offset}) "
+                f"leaves no collision-free start/goal pair {self.MIN_START_GOAL_DISTANCE} m apart"
+            )
+        return np.c_[free, has_partner.astype(np.float32)]
+
+    def _build_layout_actor(self, layout: Layout, env_index: int) -> None:
+        builder = self.scene.create_actor_builder()
+        for obstacle in layout.all_obstacles:
+            for poly in obstacle.polygons:
+                mesh = _mesh_file(poly, obstacle.height)
+                builder.add_convex_collision_from_file(mesh)
+                if self.scene.can_render():
+                    material = sapien.render.RenderMaterial(base_color=[0.6, 0.6, 0.6, 1.0])
+                    builder.add_visual_from_file(mesh, material=material)
+        builder.set_scene_idxs([env_index])
+        builder.initial_pose = sapien.Pose()
+        builder.build_static(name=f"layout_{env_index}")
+
+    def _no_events(self) -> dict[str, torch.Tensor]:
+        false = torch.zeros(self.num_envs, dtype=torch.bool, device=self.device)
+        return dict(
+            success=false,
+            collision=false,
+            local_termination=false,
+            budget_exhausted=false,
+            progress=torch.zeros(self.num_envs, device=self.device),
+        )
+
+    def _initialize_episode(self, env_idx: torch.Tensor, options: dict):
+        b = len(env_idx)
+        start = torch.multinomial(self.spawn_has_partner[env_idx].float(), 1).squeeze(1)
+        rows = torch.arange(b, device=self.device)
+        start_xy = self.spawn_xy[env_idx, start]
+        far = (self.spawn_xy[env_idx] - start_xy[:, None]).norm(dim=-1) >= self.MIN_START_GOAL_DISTANCE
+        goal = torch.multinomial((far & self.spawn_valid[env_idx]).float(), 1).squeeze(1)
+        self.goal[env_idx] = self.spawn_xy[env_idx, goal]
+        yaw = (torch.rand(b, device=self.device) * 2 - 1) * torch.pi
+        self.agent.robot.set_qpos(torch.cat([start_xy, yaw[:, None]], dim=1))
+        self.agent.robot.set_qvel(torch.zeros(b, 3, device=self.device))
+        self.collision_count[env_idx] = 0
+        self.goal_distance[env_idx] = (self.goal[env_idx] - start_xy[rows]).norm(dim=-1)
+        for value in self._events.values():
+            value[env_idx] = 0
+
+    def footprint_gap(self) -> torch.Tensor:
+        """``[N]`` signed distance of the footprint to the nearest obstacle or wall edge."""
+        pose = self.agent.pose2d
+        return self.agent.footprint.gap(pose[:, :2], pose[:, 2], self.segments, self.segment_valid)
+
+    def _after_control_step(self):
+        """Per-step events; only ``step()`` gets here, so resets never count collisions."""
+        if self.gpu_sim_enabled:
+            self.scene._gpu_fetch_all()
+        collision = (self.agent.contact_force() > self.CONTACT_FORCE_THRESHOLD) | (
+            self.footprint_gap() < -self.PENETRATION_TOLERANCE
+        )
+        distance = (self.goal - self.agent.pose2d[:, :2]).norm(dim=-1)
+        self.collision_count += collision.int()
+        self._events = dict(
+            success=(distance < self.GOAL_RADIUS) & ~collision,
+            collision=collision,
+            local_termination=collision & (self.collision_count < self.collision_budget),
+            budget_exhausted=collision & (self.collision_count >= self.collision_budget),
+            progress=self.goal_distance - distance,
+        )
+        self.goal_distance = distance
+
+    def evaluate(self) -> dict[str, Any]:
+        pose = self.agent.pose2d
+        return dict(
+            **self._events,
+            fail=self._events["budget_exhausted"],
+            collision_count=self.collision_count.clone(),
+            heading=wrap_angle(pose[:, 2]),
+        )
+
+    def lidar(self) -> torch.Tensor:
+        """``[N, num_beams]`` LiDAR ranges from the base centre, beam 0 straight ahead."""
+        pose = self.agent.pose2d
+        angles = pose[:, 2:3] + self.beam_angles[None]
+        return cast_rays(pose[:, :2], angles, self.segments, self.segment_valid, self.lidar_range)
+
+    def _get_obs_state_dict(self, info: dict):
+        pose = self.agent.pose2d
+        to_goal = self.goal - pose[:, :2]
+        bearing = wrap_angle(torch.atan2(to_goal[:, 1], to_goal[:, 0]) - pose[:, 2])
+        nav = torch.cat(
+            [
+                self.lidar(),
+                to_goal.norm(dim=-1, keepdim=True),
+                bearing[:, None],
+                self.agent.body_velocity,
+            ],
+            dim=1,
+        )
+        return dict(nav=nav)
+
+    def compute_dense_reward(self, obs: Any, action: torch.Tensor, info: dict):
+        reward = self.PROGRESS_SCALE * info["progress"]
+        reward = torch.where(info["success"], self.SUCCESS_REWARD, reward)
+        return torch.where(info["collision"], self.COLLISION_REWARD, reward)
+
+    def step(self, action):
+        _check_action(action, self.num_envs)
+        return super().step(action)
+
+
+def _check_action(action, num_envs: int) -> None:
+    """Reject wrong-shape and non-finite actions with a clear message."""
+    tensor = torch.as_tensor(action)
+    if tensor.shape not in ((num_envs, 2), (2,)):
+        raise ValueError(f"action must have shape ({num_envs}, 2) or (2,), got {tuple(tensor.shape)}")
+    if not torch.isfinite(tensor).all():
+        raise ValueError(f"action contains NaN or inf: {action}")
+
+
+@register_env("MCBNavUnseen-v0", max_episode_steps=200)
+class MCBNavUnseenEnv(MCBNavEnv):
+    """
+    **Task Description:**
+    The navigation task of ``MCBNav-v0`` in an obstacle family never used in training:
+    U-shapes, triangles, concave blobs, thin walls and small posts, denser, with the
+    narrow passage as a short corridor between two parallel walls.
+
+    **Randomizations:** as ``MCBNav-v0``.
+
+    **Success Conditions:** as ``MCBNav-v0``.
+    """
+
+    LAYOUT_FAMILY = "unseen"

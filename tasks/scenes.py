@@ -1,0 +1,165 @@
+"""Seeded obstacle layouts: the training family (``MCBNav-v0``) and the unseen family.
+
+Every layout has at least one narrow passage slightly wider than the robot, which is
+where most early collisions happen. The training family splits the arena with a
+divider wall that has one narrow and one wide opening and adds cylinders, boxes,
+convex blobs and L-shapes. The unseen family uses other shapes (U-shapes, triangles,
+concave blobs, thin walls, small posts), is denser, and its narrow passage is a short
+corridor between two parallel walls.
+"""
+
+from __future__ import annotations
+
+from collections.abc import Callable
+
+import numpy as np
+
+from .geometry import (
+    Layout,
+    Obstacle,
+    box_polygon,
+    convex_hull_2d,
+    regular_polygon,
+    transform_polygon,
+)
+
+NARROW_GAP = 0.5
+"""Width of the narrow passage in metres (the TurtleBot2 disk is 0.36 m wide)."""
+
+
+def _random_blob(rng: np.random.Generator, radius: float) -> np.ndarray:
+    angles = np.sort(rng.uniform(0, 2 * np.pi, 8))
+    radii = radius * rng.uniform(0.6, 1.0, 8)
+    return convex_hull_2d(np.stack([radii * np.cos(angles), radii * np.sin(angles)], axis=1))
+
+
+def cylinder(rng: np.random.Generator) -> tuple[list[np.ndarray], float]:
+    r = rng.uniform(0.15, 0.35)
+    return [regular_polygon(0.0, 0.0, r)], r
+
+
+def box(rng: np.random.Generator) -> tuple[list[np.ndarray], float]:
+    hx, hy = rng.uniform(0.1, 0.4, 2)
+    return [box_polygon(0.0, 0.0, hx, hy)], float(np.hypot(hx, hy))
+
+
+def convex_blob(rng: np.random.Generator) -> tuple[list[np.ndarray], float]:
+    r = rng.uniform(0.25, 0.4)
+    return [_random_blob(rng, r)], r
+
+
+def l_shape(rng: np.random.Generator) -> tuple[list[np.ndarray], float]:
+    a, b, t = rng.uniform(0.3, 0.5), rng.uniform(0.3, 0.5), 0.06
+    pieces = [box_polygon(a / 2 - t, 0.0, a / 2 + t, t), box_polygon(-t, b / 2, t, b / 2 + t)]
+    return pieces, float(np.hypot(a, b))
+
+
+def u_shape(rng: np.random.Generator) -> tuple[list[np.ndarray], float]:
+    w, d, t = rng.uniform(0.3, 0.5), rng.uniform(0.25, 0.45), 0.05
+    pieces = [
+        box_polygon(0.0, 0.0, w + t, t),
+        box_polygon(-w, d / 2, t, d / 2),
+        box_polygon(w, d / 2, t, d / 2),
+    ]
+    return pieces, float(np.hypot(w + t, d))
+
+
+def triangle(rng: np.random.Generator) -> tuple[list[np.ndarray], float]:
+    r = rng.uniform(0.2, 0.4)
+    angles = np.array([0.0, 2.0, 4.0]) + rng.uniform(-0.3, 0.3, 3)
+    return [np.stack([r * np.cos(angles), r * np.sin(angles)], axis=1)], r
+
+
+def concave_blob(rng: np.random.Generator) -> tuple[list[np.ndarray], float]:
+    pieces = [_random_blob(rng, 0.2) + offset for offset in rng.uniform(-0.18, 0.18, (3, 2))]
+    return pieces, 0.45
+
+
+def thin_wall(rng: np.random.Generator) -> tuple[list[np.ndarray], float]:
+    half = rng.uniform(0.3, 0.6)
+    return [box_polygon(0.0, 0.0, half, 0.03)], half
+
+
+def post(rng: np.random.Generator) -> tuple[list[np.ndarray], float]:
+    r = rng.uniform(0.08, 0.15)
+    return [regular_polygon(0.0, 0.0, r, sides=12)], r
+
+
+ShapeFn = Callable[[np.random.Generator], tuple[list[np.ndarray], float]]
+TRAIN_SHAPES: list[ShapeFn] = [cylinder, box, convex_blob, l_shape]
+UNSEEN_SHAPES: list[ShapeFn] = [u_shape, triangle, concave_blob, thin_wall, post]
+
+
+def _scatter(
+    rng: np.random.Generator,
+    layout: Layout,
+    shapes: list[ShapeFn],
+    count: int,
+    keep_out: list[tuple[float, float, float]],
+    spacing: float,
+) -> None:
+    """Place ``count`` random shapes, keeping bounding circles ``spacing`` apart."""
+    placed = list(keep_out)
+    for _ in range(200 * count):
+        if len(placed) - len(keep_out) == count:
+            return
+        shape = shapes[rng.integers(len(shapes))]
+        local, radius = shape(rng)
+        lim = layout.half_size - radius - 0.1
+        cx, cy = rng.uniform(-lim, lim, 2)
+        if any(np.hypot(cx - x, cy - y) < radius + r + spacing for x, y, r in placed):
+            continue
+        yaw = rng.uniform(-np.pi, np.pi)
+        polys = [transform_polygon(p, cx, cy, yaw) for p in local]
+        layout.obstacles.append(Obstacle(polys, kind=shape.__name__))
+        placed.append((cx, cy, radius))
+
+
+def _rotate_layout(layout: Layout, quarter_turns: int) -> None:
+    """Rotate all obstacles by a multiple of 90 degrees about the arena centre."""
+    for o in layout.obstacles:
+        o.polygons = [transform_polygon(p, 0.0, 0.0, quarter_turns * np.pi / 2) for p in o.polygons]
+
+
+def training_layout(rng: np.random.Generator, half_size: float = 2.5) -> Layout:
+    """Divider wall with a narrow and a wide opening, plus five scattered obstacles."""
+    layout = Layout(half_size)
+    x = rng.uniform(-0.6, 0.6)
+    wide = rng.uniform(0.9, 1.2)
+    lo, hi = -half_size, half_size
+    narrow_c = rng.uniform(lo + 0.5, 0.0 - NARROW_GAP)
+    wide_c = rng.uniform(0.3 + wide / 2, hi - 0.5 - wide / 2)
+    cuts = [lo, narrow_c - NARROW_GAP / 2, narrow_c + NARROW_GAP / 2, wide_c - wide / 2,
+            wide_c + wide / 2, hi]
+    pieces = [
+        box_polygon(x, (a + b) / 2, 0.05, (b - a) / 2)
+        for a, b in zip(cuts[::2], cuts[1::2], strict=True)
+        if b - a > 1e-3
+    ]
+    layout.obstacles.append(Obstacle(pieces, kind="divider"))
+    keep_out = [(x, y, 0.05) for y in np.linspace(lo, hi, 21)]
+    keep_out += [(x, narrow_c, 0.6), (x, wide_c, 0.5)]
+    _scatter(rng, layout, TRAIN_SHAPES, 5, keep_out, spacing=0.5)
+    _rotate_layout(layout, int(rng.integers(4)))
+    return layout
+
+
+def unseen_layout(rng: np.random.Generator, half_size: float = 2.5) -> Layout:
+    """A short narrow corridor between two walls, plus eight denser, other shapes."""
+    layout = Layout(half_size)
+    cx, cy = rng.uniform(-1.0, 1.0, 2)
+    length, yaw = rng.uniform(0.8, 1.2), rng.uniform(-np.pi, np.pi)
+    offset = NARROW_GAP / 2 + 0.04
+    walls = [box_polygon(0.0, side * offset, length / 2, 0.04) for side in (-1, 1)]
+    layout.obstacles.append(
+        Obstacle([transform_polygon(w, cx, cy, yaw) for w in walls], kind="corridor")
+    )
+    keep_out = [(cx, cy, length / 2 + 0.2)]
+    _scatter(rng, layout, UNSEEN_SHAPES, 8, keep_out, spacing=0.45)
+    return layout
+
+
+FAMILIES: dict[str, Callable[[np.random.Generator, float], Layout]] = {
+    "train": training_layout,
+    "unseen": unseen_layout,
+}
