@@ -1,0 +1,228 @@
+"""One batched torch interface over both simulation backends.
+
+- ``physx_cuda``: one ManiSkill env with many sub-scenes behind ``ManiSkillVectorEnv``
+  (auto partial reset on the GPU).
+- ``physx_cpu``: ManiSkill allows one env per CPU process, so ``num_envs`` envs run in
+  worker processes (one env runs in-process, without IPC). Each worker gets its own
+  layout (``layout_offset = i``) and auto-resets its env when it is done.
+
+Either way :meth:`VecEnv.step` returns the step's own info (never the info of the
+reset that followed it) and the true final observation of each env, so timeouts can
+bootstrap from the real next state.
+"""
+
+from __future__ import annotations
+
+import multiprocessing as mp
+from dataclasses import dataclass
+
+import gymnasium as gym
+import numpy as np
+import torch
+
+INFO_KEYS = (
+    "success",
+    "collision",
+    "collision_count",
+    "local_termination",
+    "budget_exhausted",
+    "heading",
+)
+"""Per-step info keys that :class:`StepResult` carries (see DESIGN.md, env contract)."""
+
+
+@dataclass
+class StepResult:
+    """One batched step: ``obs`` is the observation to act on next (reset where done);
+    ``final_obs`` the true observation after the step for every env."""
+
+    obs: torch.Tensor
+    reward: torch.Tensor
+    terminated: torch.Tensor
+    truncated: torch.Tensor
+    info: dict[str, torch.Tensor]
+    final_obs: torch.Tensor
+
+    @property
+    def done(self) -> torch.Tensor:
+        return self.terminated | self.truncated
+
+
+def _make(env_id: str, sim_backend: str, num_envs: int, **env_kwargs) -> gym.Env:
+    import tasks  # noqa: F401  (registers the env ids)
+
+    if env_id not in gym.registry:
+        known = sorted(k for k in gym.registry if k.startswith("MCBNav"))
+        raise ValueError(f"unknown env id {env_id!r}; known: {known}")
+    return gym.make(
+        env_id,
+        num_envs=num_envs,
+        obs_mode="state",
+        sim_backend=sim_backend,
+        render_backend="none",
+        **env_kwargs,
+    )
+
+
+class VecEnv:
+    """Batched navigation envs: ``reset(seed) -> obs [N, D]``, ``step(a) -> StepResult``."""
+
+    num_envs: int
+    device: torch.device
+    obs_dim: int
+    act_dim: int = 2
+
+    def reset(self, seed: int | None = None) -> torch.Tensor:
+        raise NotImplementedError
+
+    def step(self, action: torch.Tensor) -> StepResult:
+        raise NotImplementedError
+
+    def close(self) -> None:
+        """Release the simulator and workers."""
+
+
+class GpuVecEnv(VecEnv):
+    """Many envs in one GPU simulation, partially auto-reset by ManiSkill's wrapper."""
+
+    def __init__(self, env_id: str, num_envs: int, sim_backend: str, **env_kwargs):
+        from mani_skill.vector.wrappers.gymnasium import ManiSkillVectorEnv
+
+        self._env = ManiSkillVectorEnv(
+            _make(env_id, sim_backend, num_envs, **env_kwargs), auto_reset=True
+        )
+        self.num_envs = num_envs
+        self.device = self._env.device
+        self.obs_dim = int(self._env.single_observation_space.shape[0])
+
+    def reset(self, seed: int | None = None) -> torch.Tensor:
+        return self._env.reset(seed=seed)[0]
+
+    def step(self, action: torch.Tensor) -> StepResult:
+        obs, reward, terminated, truncated, info = self._env.step(action)
+        final_obs = info.get("final_observation", obs)
+        step_info = info.get("final_info", info)
+        return StepResult(
+            obs, reward, terminated, truncated, {k: step_info[k] for k in INFO_KEYS}, final_obs
+        )
+
+    def close(self) -> None:
+        self._env.close()
+
+
+class _AutoResetEnv:
+    """A single CPU env that resets itself when done and reports numpy arrays."""
+
+    def __init__(self, env_id: str, sim_backend: str, env_kwargs: dict):
+        self.env = _make(env_id, sim_backend, 1, **env_kwargs)
+
+    def reset(self, seed: int | None) -> np.ndarray:
+        if seed is not None:
+            torch.manual_seed(seed)
+        return self.env.reset(seed=seed)[0][0].numpy()
+
+    def step(self, action: np.ndarray) -> tuple:
+        obs, reward, terminated, truncated, info = self.env.step(torch.as_tensor(action)[None])
+        final_obs = obs[0].numpy()
+        done = bool(terminated[0] or truncated[0])
+        next_obs = self.env.reset()[0][0].numpy() if done else final_obs
+        infos = {k: info[k][0].numpy() for k in INFO_KEYS}
+        return next_obs, float(reward[0]), bool(terminated[0]), bool(truncated[0]), infos, final_obs
+
+
+def _worker(conn, env_id: str, sim_backend: str, env_kwargs: dict) -> None:
+    torch.set_num_threads(1)
+    try:
+        env = _AutoResetEnv(env_id, sim_backend, env_kwargs)
+        conn.send(("ok", None))
+    except Exception as err:  # report construction errors to the parent
+        conn.send(("error", repr(err)))
+        return
+    while True:
+        cmd, arg = conn.recv()
+        if cmd == "close":
+            env.env.close()
+            return
+        try:
+            conn.send(("ok", getattr(env, cmd)(arg)))
+        except Exception as err:
+            conn.send(("error", repr(err)))
+
+
+class CpuVecEnv(VecEnv):
+    """``num_envs`` single CPU envs, in worker processes when there is more than one."""
+
+    def __init__(self, env_id: str, num_envs: int, sim_backend: str, **env_kwargs):
+        self.num_envs = num_envs
+        self.device = torch.device("cpu")
+        base_offset = env_kwargs.pop("layout_offset", 0)
+        kwargs = [dict(env_kwargs, layout_offset=base_offset + i) for i in range(num_envs)]
+        self._local: _AutoResetEnv | None = None
+        self._conns = []
+        self._procs = []
+        if num_envs == 1:
+            self._local = _AutoResetEnv(env_id, sim_backend, kwargs[0])
+        else:
+            ctx = mp.get_context("spawn")
+            for kw in kwargs:
+                parent, child = ctx.Pipe()
+                proc = ctx.Process(target=_worker, args=(child, env_id, sim_backend, kw), daemon=True)
+                proc.start()
+                self._conns.append(parent)
+                self._procs.append(proc)
+            for conn in self._conns:
+                self._receive(conn)
+        self.obs_dim = int(self.reset(seed=None).shape[1])
+
+    @staticmethod
+    def _receive(conn):
+        status, payload = conn.recv()
+        if status == "error":
+            raise RuntimeError(f"CPU env worker failed: {payload}")
+        return payload
+
+    def _call(self, cmd: str, args: list) -> list:
+        if self._local is not None:
+            return [getattr(self._local, cmd)(args[0])]
+        for conn, arg in zip(self._conns, args, strict=True):
+            conn.send((cmd, arg))
+        return [self._receive(conn) for conn in self._conns]
+
+    def reset(self, seed: int | None = None) -> torch.Tensor:
+        seeds = [None if seed is None else seed + i for i in range(self.num_envs)]
+        return torch.from_numpy(np.stack(self._call("reset", seeds)))
+
+    def step(self, action: torch.Tensor) -> StepResult:
+        results = self._call("step", list(action.detach().cpu().numpy()))
+        obs, reward, terminated, truncated, infos, final_obs = zip(*results, strict=True)
+        info = {k: torch.from_numpy(np.stack([i[k] for i in infos])) for k in INFO_KEYS}
+        return StepResult(
+            torch.from_numpy(np.stack(obs)),
+            torch.tensor(reward, dtype=torch.float32),
+            torch.tensor(terminated),
+            torch.tensor(truncated),
+            info,
+            torch.from_numpy(np.stack(final_obs)),
+        )
+
+    def close(self) -> None:
+        if self._local is not None:
+            self._local.env.close()
+        for conn in self._conns:
+            conn.send(("close", None))
+        for proc in self._procs:
+            proc.join(timeout=10)
+
+
+def make_vec_env(
+    env_id: str, num_envs: int = 1, sim_backend: str = "physx_cpu", **env_kwargs
+) -> VecEnv:
+    """Batched envs for ``sim_backend`` (``physx_cpu`` or ``physx_cuda``); ``env_kwargs``
+    go to the task (``collision_budget``, ``layout_seed``, ...)."""
+    if num_envs < 1:
+        raise ValueError(f"num_envs must be >= 1, got {num_envs}")
+    if sim_backend in ("physx_cuda", "gpu", "cuda"):
+        return GpuVecEnv(env_id, num_envs, "physx_cuda", **env_kwargs)
+    if sim_backend in ("physx_cpu", "cpu"):
+        return CpuVecEnv(env_id, num_envs, "physx_cpu", **env_kwargs)
+    raise ValueError(f"unknown sim_backend {sim_backend!r}; use 'physx_cpu' or 'physx_cuda'")
