@@ -48,7 +48,10 @@ class StepResult:
         return self.terminated | self.truncated
 
 
-def _make(env_id: str, sim_backend: str, num_envs: int, **env_kwargs) -> gym.Env:
+def make_single_env(
+    env_id: str, sim_backend: str = "physx_cpu", num_envs: int = 1, **env_kwargs
+) -> gym.Env:
+    """``gym.make`` of a navigation task with state observations and no rendering."""
     import tasks  # noqa: F401  (registers the env ids)
 
     if env_id not in gym.registry:
@@ -89,7 +92,7 @@ class GpuVecEnv(VecEnv):
         from mani_skill.vector.wrappers.gymnasium import ManiSkillVectorEnv
 
         self._env = ManiSkillVectorEnv(
-            _make(env_id, sim_backend, num_envs, **env_kwargs), auto_reset=True
+            make_single_env(env_id, sim_backend, num_envs, **env_kwargs), auto_reset=True
         )
         self.num_envs = num_envs
         self.device = self._env.device
@@ -114,7 +117,7 @@ class _AutoResetEnv:
     """A single CPU env that resets itself when done and reports numpy arrays."""
 
     def __init__(self, env_id: str, sim_backend: str, env_kwargs: dict):
-        self.env = _make(env_id, sim_backend, 1, **env_kwargs)
+        self.env = make_single_env(env_id, sim_backend, 1, **env_kwargs)
 
     def reset(self, seed: int | None) -> np.ndarray:
         if seed is not None:

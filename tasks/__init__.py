@@ -2,6 +2,6 @@
 
 import agents  # noqa: F401  (registers the robots the tasks use)
 
-from .mcb_nav import MCBNavEnv, MCBNavUnseenEnv
+from .mcb_nav import MAX_EPISODE_STEPS, MCBNavEnv, MCBNavUnseenEnv
 
-__all__ = ["MCBNavEnv", "MCBNavUnseenEnv"]
+__all__ = ["MAX_EPISODE_STEPS", "MCBNavEnv", "MCBNavUnseenEnv"]

@@ -21,6 +21,9 @@ from .geometry import Layout, prism_mesh
 from .lidar import cast_rays
 from .scenes import FAMILIES
 
+MAX_EPISODE_STEPS = 200
+"""Episode horizon T_max of both tasks (truncation)."""
+
 MESH_CACHE = Path(tempfile.gettempdir()) / "mcb_maniskill_meshes"
 
 
@@ -56,7 +59,7 @@ def wrap_angle(angle: torch.Tensor) -> torch.Tensor:
     return torch.atan2(torch.sin(angle), torch.cos(angle))
 
 
-@register_env("MCBNav-v0", max_episode_steps=200)
+@register_env("MCBNav-v0", max_episode_steps=MAX_EPISODE_STEPS)
 class MCBNavEnv(BaseEnv):
     """
     **Task Description:**
@@ -266,9 +269,10 @@ class MCBNavEnv(BaseEnv):
 
     def evaluate(self) -> dict[str, Any]:
         pose = self.agent.pose2d
+        events = {k: v.clone() for k, v in self._events.items()}
         return dict(
-            **self._events,
-            fail=self._events["budget_exhausted"],
+            **events,
+            fail=events["budget_exhausted"],
             collision_count=self.collision_count.clone(),
             heading=wrap_angle(pose[:, 2]),
         )
@@ -313,7 +317,7 @@ def _check_action(action, num_envs: int) -> None:
         raise ValueError(f"action contains NaN or inf: {action}")
 
 
-@register_env("MCBNavUnseen-v0", max_episode_steps=200)
+@register_env("MCBNavUnseen-v0", max_episode_steps=MAX_EPISODE_STEPS)
 class MCBNavUnseenEnv(MCBNavEnv):
     """
     **Task Description:**

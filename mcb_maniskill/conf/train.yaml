@@ -1,0 +1,15 @@
+# Training entry config: the typed schema (mcb_maniskill.config.TrainConfig) plus a protocol.
+# Override any key on the command line: `python scripts/train.py method=mcb_k2 seed=3`.
+defaults:
+  - train_schema
+  - protocol: cpu
+  - _self_
+
+hydra:
+  run:
+    dir: runs/${env_id}/${method}/seed${seed}
+  sweep:
+    dir: multirun/${now:%Y-%m-%d_%H-%M-%S}
+    subdir: ${method}_K${collision_budget}_tau${pf_tau_deg}_seed${seed}
+  job:
+    chdir: false

@@ -1,0 +1,97 @@
+"""Typed training configuration (the Hydra schema) and the method presets."""
+
+from __future__ import annotations
+
+import math
+from dataclasses import dataclass, field
+
+from .sac import SACConfig
+
+METHODS: dict[str, tuple[int, float | None]] = {
+    "scr": (1, None),
+    "mcb_k2": (2, None),
+    "mcb_k2_pf3": (2, 3.0),
+}
+"""Method presets: name -> (collision budget K, pose-filter threshold tau in degrees)."""
+
+ENV_IDS = ("MCBNav-v0", "MCBNavUnseen-v0")
+
+
+@dataclass
+class TrainConfig:
+    """Everything a training run reads; Hydra overrides use these flat names.
+
+    ``method`` is a preset (``scr``, ``mcb_k2``, ``mcb_k2_pf3``) that fixes
+    ``collision_budget`` and ``pf_tau_deg`` when they are left at null, or ``custom``
+    with an explicit ``collision_budget`` (``pf_tau_deg`` null = no filter).
+
+    One *epoch* collects ``steps_per_epoch`` steps from each of the ``num_envs`` envs,
+    then runs ``updates_per_epoch`` SAC updates. ``total_steps`` and ``eval_every``
+    count env steps summed over envs.
+    """
+
+    env_id: str = "MCBNav-v0"
+    seed: int = 0
+    method: str = "scr"
+    collision_budget: int | None = None
+    pf_tau_deg: float | None = None
+    num_envs: int = 1
+    sim_backend: str = "physx_cpu"
+    device: str = "cpu"
+    total_steps: int = 50_000
+    eval_every: int = 2_500
+    eval_episodes: int = 50
+    eval_env_ids: list[str] = field(default_factory=lambda: list(ENV_IDS))
+    eval_seed: int = 10_000
+    layout_seed: int = 0
+    num_beams: int = 36
+    lidar_range: float = 4.0
+    steps_per_epoch: int = 1
+    updates_per_epoch: int = 1
+    learning_starts: int = 1_000
+    buffer_size: int = 200_000
+    torch_threads: int = 1
+    log_every: int = 1_000
+    resume: bool = False
+    record_eval_episodes: int = 0
+    record_train_episodes: int = 0
+    sac: SACConfig = field(default_factory=SACConfig)
+
+
+def resolve(cfg: TrainConfig) -> TrainConfig:
+    """Fill K and tau from the method preset and reject bad input before any work starts."""
+    if cfg.method == "custom":
+        if cfg.collision_budget is None:
+            raise ValueError("method=custom needs an explicit collision_budget")
+    elif cfg.method in METHODS:
+        budget, tau = METHODS[cfg.method]
+        if cfg.collision_budget not in (None, budget) or cfg.pf_tau_deg not in (None, tau):
+            raise ValueError(
+                f"method={cfg.method} fixes collision_budget={budget}, pf_tau_deg={tau}; "
+                "use method=custom to set them freely"
+            )
+        cfg.collision_budget, cfg.pf_tau_deg = budget, tau
+    else:
+        raise ValueError(f"unknown method {cfg.method!r}; use one of {[*METHODS, 'custom']}")
+    if cfg.collision_budget < 1:
+        raise ValueError(f"collision_budget must be >= 1, got {cfg.collision_budget}")
+    if cfg.pf_tau_deg is not None and not (cfg.pf_tau_deg >= 0 and math.isfinite(cfg.pf_tau_deg)):
+        raise ValueError(f"pf_tau_deg must be a finite angle >= 0 or null, got {cfg.pf_tau_deg}")
+    for env_id in [cfg.env_id, *cfg.eval_env_ids]:
+        if env_id not in ENV_IDS:
+            raise ValueError(f"unknown env id {env_id!r}; use one of {list(ENV_IDS)}")
+    positive = ("num_envs", "total_steps", "eval_every", "eval_episodes", "steps_per_epoch",
+                "log_every", "buffer_size")
+    for name in positive:
+        if getattr(cfg, name) < 1:
+            raise ValueError(f"{name} must be >= 1, got {getattr(cfg, name)}")
+    if cfg.eval_every > cfg.total_steps:
+        raise ValueError(f"eval_every ({cfg.eval_every}) > total_steps ({cfg.total_steps})")
+    epoch = cfg.num_envs * cfg.steps_per_epoch
+    if cfg.eval_every % epoch:
+        raise ValueError(
+            f"eval_every ({cfg.eval_every}) must be a multiple of num_envs * steps_per_epoch ({epoch})"
+        )
+    if cfg.record_eval_episodes < 0 or cfg.record_train_episodes < 0:
+        raise ValueError("record_eval_episodes and record_train_episodes must be >= 0")
+    return cfg

@@ -1,0 +1,133 @@
+"""Strict evaluation: any collision ends the episode (K = 1), deterministic actions,
+the same seeded start/goal tasks at every checkpoint.
+
+Metrics (paper, "Evaluation Metrics"):
+
+- SR: fraction of episodes that reach the goal without collision or timeout;
+- AV: mean measured forward velocity over all evaluation steps of all episodes;
+- AEL: mean episode length in steps;
+- ANS: mean navigation score, ``1 - 2 T_s / T_max`` on success, else ``-1``.
+"""
+
+from __future__ import annotations
+
+from collections.abc import Callable
+from dataclasses import asdict, dataclass
+from pathlib import Path
+
+import gymnasium as gym
+import torch
+
+from tasks import MAX_EPISODE_STEPS
+
+from .recording import EpisodeRecorder
+from .vec_env import make_single_env
+
+Policy = Callable[[torch.Tensor], torch.Tensor]
+
+
+@dataclass
+class EvalMetrics:
+    sr: float
+    av: float
+    ael: float
+    ans: float
+
+    def as_dict(self) -> dict[str, float]:
+        return asdict(self)
+
+
+def episode_recorder(env: gym.Env, path: Path, name: str) -> EpisodeRecorder:
+    """A recorder for the episode that ``env`` (one CPU env) has just been reset into."""
+    base = env.unwrapped
+    layout = [(o.polygons, o.height) for o in base.layouts[0].all_obstacles]
+    return EpisodeRecorder(
+        path,
+        layout,
+        robot_radius=base.agent.footprint.bounding_radius,
+        goal=base.goal[0].cpu().numpy(),
+        goal_radius=base.GOAL_RADIUS,
+        beam_angles=base.beam_angles.cpu().numpy(),
+        max_range=base.lidar_range,
+        episode_name=name,
+    )
+
+
+def log_env_step(rec: EpisodeRecorder, env: gym.Env, t: int, step: tuple, action) -> None:
+    """Buffer the result ``step = (obs, reward, terminated, truncated, info)`` of step ``t``."""
+    obs, reward, terminated, truncated, info = step
+    base = env.unwrapped
+    rec.log_step(
+        t=t,
+        sim_time=(t + 1) * base.control_timestep,
+        pose=base.agent.pose2d[0],
+        ranges=obs[0, : base.num_beams],
+        action=action[0],
+        v=obs[0, -2],
+        w=obs[0, -1],
+        reward=reward[0],
+        collision_count=info["collision_count"][0],
+        collision=info["collision"][0],
+        local_termination=info["local_termination"][0],
+        budget_exhausted=info["budget_exhausted"][0],
+        success=info["success"][0],
+        timeout=truncated[0],
+        reset=terminated[0] | truncated[0],
+    )
+
+
+class Evaluator:
+    """Runs the strict protocol on one CPU env per env id, kept for the whole run."""
+
+    def __init__(self, env_ids: list[str], episodes: int, seed: int, layout_seed: int = 0):
+        self.episodes = episodes
+        self.seed = seed
+        self.envs = {
+            env_id: make_single_env(env_id, collision_budget=1, layout_seed=layout_seed)
+            for env_id in env_ids
+        }
+
+    def evaluate(
+        self, policy: Policy, device: torch.device, record_dir: Path | None = None, record: int = 0
+    ) -> dict[str, EvalMetrics]:
+        """Metrics per env id; records the first ``record`` episodes into ``record_dir``."""
+        return {
+            env_id: self._run(env, env_id, policy, device, record_dir, record)
+            for env_id, env in self.envs.items()
+        }
+
+    def _run(self, env, env_id, policy, device, record_dir, record) -> EvalMetrics:
+        max_steps = MAX_EPISODE_STEPS
+        successes, lengths, scores, velocity_sum = 0, 0, 0.0, 0.0
+        for episode in range(self.episodes):
+            obs, _ = env.reset(seed=self.seed + episode)
+            rec = None
+            if episode < record and record_dir is not None:
+                rec = episode_recorder(env, record_dir / f"{env_id}_ep{episode:03d}.rrd",
+                                       f"{env_id}/ep{episode:03d}")
+            for t in range(max_steps):
+                action = policy(obs.to(device)).cpu()
+                step = env.step(action)
+                obs, _, terminated, truncated, info = step
+                velocity_sum += float(obs[0, -2])
+                if rec is not None:
+                    log_env_step(rec, env, t, step, action)
+                if terminated[0] or truncated[0]:
+                    break
+            if rec is not None:
+                rec.close()
+            length = t + 1
+            lengths += length
+            success = bool(info["success"][0])
+            successes += success
+            scores += 1.0 - 2.0 * length / max_steps if success else -1.0
+        return EvalMetrics(
+            sr=successes / self.episodes,
+            av=velocity_sum / lengths,
+            ael=lengths / self.episodes,
+            ans=scores / self.episodes,
+        )
+
+    def close(self) -> None:
+        for env in self.envs.values():
+            env.close()

@@ -1,0 +1,224 @@
+"""SAC training with the multi-collision reset budget (paper, Algorithm 1), batched over envs.
+
+Each epoch collects ``steps_per_epoch`` steps from every env, feeds the step events to
+the :class:`TransitionBuilder` (terminal flags, bridge and pose-filter masks), inserts
+the kept transitions (with the true final observation) into the device replay buffer,
+then runs ``updates_per_epoch`` SAC updates.
+
+Every ``eval_every`` env steps is a checkpoint boundary: all episodes are truncated
+(bootstrapped, never terminal), the policy is evaluated with the strict protocol, the
+run directory is updated, a checkpoint is written atomically, and the envs are reseeded
+from ``(seed, step)``. Because the next epoch starts from that seeded state, a run
+resumed from the checkpoint continues exactly like an uninterrupted one.
+"""
+
+from __future__ import annotations
+
+import csv
+import json
+import logging
+import os
+from dataclasses import asdict
+from pathlib import Path
+from typing import Any
+
+import torch
+from omegaconf import OmegaConf
+from torch.utils.tensorboard import SummaryWriter
+from tqdm import tqdm
+
+from .config import TrainConfig, resolve
+from .evaluation import Evaluator
+from .replay import ReplayBuffer
+from .sac import SAC
+from .transitions import TransitionBuilder
+from .vec_env import make_vec_env
+
+log = logging.getLogger(__name__)
+
+EVAL_COLUMNS = ["step", "env_id", "sr", "av", "ael", "ans"]
+CHECKPOINT = "checkpoint.pt"
+
+
+def atomic_write(path: Path, write) -> None:
+    """Call ``write(tmp_path)`` and move the result over ``path`` in one rename."""
+    tmp = path.with_name(f".{path.name}.tmp")
+    write(tmp)
+    os.replace(tmp, path)
+
+
+def write_eval_csv(path: Path, rows: list[dict[str, Any]]) -> None:
+    def write(tmp: Path) -> None:
+        with tmp.open("w", newline="") as f:
+            writer = csv.DictWriter(f, fieldnames=EVAL_COLUMNS)
+            writer.writeheader()
+            writer.writerows(rows)
+
+    atomic_write(path, write)
+
+
+def make_agent(obs_dim: int, num_beams: int, cfg: TrainConfig, device: torch.device) -> SAC:
+    return SAC(obs_dim, 2, num_beams, cfg.lidar_range, cfg.sac, device)
+
+
+def load_policy(path: Path, device: torch.device | str = "cpu") -> tuple[SAC, TrainConfig]:
+    """The agent and config stored in a training checkpoint (``checkpoint.pt`` or a policy
+    snapshot); raises a clear error for a missing or unreadable file."""
+    path = Path(path)
+    if not path.is_file():
+        raise FileNotFoundError(f"checkpoint not found: {path}")
+    try:
+        state = torch.load(path, map_location=device, weights_only=False)
+        cfg = OmegaConf.to_object(OmegaConf.merge(OmegaConf.structured(TrainConfig), state["config"]))
+        agent = make_agent(state["obs_dim"], cfg.num_beams, cfg, torch.device(device))
+        agent.load_state_dict(state["agent"])
+    except (KeyError, RuntimeError, EOFError, ValueError) as err:
+        raise ValueError(f"{path} is not a valid mcb-maniskill checkpoint: {err}") from err
+    return agent, cfg
+
+
+def train(cfg: TrainConfig, run_dir: Path) -> list[dict[str, Any]]:
+    """Train one run into ``run_dir``; returns the rows of ``eval.csv``."""
+    cfg = resolve(cfg)
+    run_dir = Path(run_dir)
+    run_dir.mkdir(parents=True, exist_ok=True)
+    ckpt_path = run_dir / CHECKPOINT
+    if cfg.resume and not ckpt_path.is_file():
+        raise FileNotFoundError(f"resume=true but no checkpoint at {ckpt_path}")
+    (run_dir / "config.yaml").write_text(OmegaConf.to_yaml(OmegaConf.structured(cfg)))
+    torch.set_num_threads(cfg.torch_threads)
+    torch.manual_seed(cfg.seed)
+    device = torch.device(cfg.device)
+
+    envs = make_vec_env(
+        cfg.env_id,
+        cfg.num_envs,
+        cfg.sim_backend,
+        collision_budget=cfg.collision_budget,
+        layout_seed=cfg.layout_seed,
+        num_beams=cfg.num_beams,
+        lidar_range=cfg.lidar_range,
+    )
+    n = envs.num_envs
+    agent = make_agent(envs.obs_dim, cfg.num_beams, cfg, device)
+    buffer = ReplayBuffer(cfg.buffer_size, envs.obs_dim, 2, device)
+    builder = TransitionBuilder(n, device, cfg.pf_tau_deg)
+    rng = torch.Generator(device=device)
+    rng.manual_seed(cfg.seed)
+    evaluator = Evaluator(cfg.eval_env_ids, cfg.eval_episodes, cfg.eval_seed, cfg.layout_seed)
+    step, eval_rows = 0, []
+    if cfg.resume:
+        state = torch.load(ckpt_path, map_location=device, weights_only=False)
+        if state["obs_dim"] != envs.obs_dim or state["num_envs"] != n:
+            raise ValueError(
+                f"checkpoint {ckpt_path} has obs_dim={state['obs_dim']}, num_envs={state['num_envs']}; "
+                f"this run has obs_dim={envs.obs_dim}, num_envs={n}"
+            )
+        agent.load_state_dict(state["agent"])
+        buffer.load_state_dict(state["buffer"])
+        builder.load_state_dict(state["builder"])
+        rng.set_state(state["rng"])
+        torch.set_rng_state(state["torch_rng"])
+        step, eval_rows = state["step"], state["eval_rows"]
+        log.info("resumed %s at step %d", run_dir, step)
+
+    writer = SummaryWriter(str(run_dir / "tb"), purge_step=step if cfg.resume else None)
+    episode_return = torch.zeros(n, device=device)
+    episode_collisions = torch.zeros(n, device=device)
+    finished = torch.zeros(3, device=device)  # episodes, return sum, collision sum
+    obs = envs.reset(seed=cfg.seed * 1_000_003 + step).to(device)
+    bar = tqdm(total=cfg.total_steps, initial=step, unit="step", disable=None, desc=cfg.method)
+    bar.postfix_values = {}
+    try:
+        while step < cfg.total_steps:
+            for _ in range(cfg.steps_per_epoch):
+                if step < cfg.learning_starts:
+                    action = torch.rand(n, 2, generator=rng, device=device) * 2 - 1
+                else:
+                    action = agent.act(obs)
+                res = envs.step(action)
+                step += n
+                boundary = step % cfg.eval_every == 0
+                done = (res.done | boundary).to(device)
+                info = {k: v.to(device) for k, v in res.info.items()}
+                terminal, store = builder.step(
+                    info["success"], info["collision"], info["heading"], done
+                )
+                reward = res.reward.to(device)
+                buffer.add(obs, action, reward, res.final_obs.to(device), terminal, store)
+                episode_return += reward
+                episode_collisions += info["collision"].float()
+                finished += torch.stack(
+                    [done.sum(), (episode_return * done).sum(), (episode_collisions * done).sum()]
+                )
+                episode_return *= ~done
+                episode_collisions *= ~done
+                obs = res.obs.to(device)
+            losses = {}
+            if step >= cfg.learning_starts:
+                for _ in range(cfg.updates_per_epoch):
+                    losses = agent.update(buffer.sample(cfg.sac.batch_size, rng))
+            bar.update(n * cfg.steps_per_epoch)
+            if step % cfg.log_every < n * cfg.steps_per_epoch:
+                _log_training(writer, step, losses, finished, bar)
+            if step % cfg.eval_every == 0:
+                eval_rows += _evaluate(cfg, evaluator, agent, device, step, run_dir, writer, bar)
+                _write_outputs(cfg, run_dir, step, envs.obs_dim, n, agent, buffer, builder, rng,
+                               eval_rows)
+                obs = envs.reset(seed=cfg.seed * 1_000_003 + step).to(device)
+    finally:
+        bar.close()
+        writer.close()
+        evaluator.close()
+        envs.close()
+    return eval_rows
+
+
+def _log_training(writer, step, losses, finished, bar) -> None:
+    for key, value in losses.items():
+        writer.add_scalar(f"train/{key}", float(value), step)
+    episodes, return_sum, collision_sum = finished.tolist()
+    if episodes:
+        writer.add_scalar("episode/return", return_sum / episodes, step)
+        writer.add_scalar("episode/collisions", collision_sum / episodes, step)
+        bar.postfix_values["collisions/ep"] = f"{collision_sum / episodes:.2f}"
+        bar.set_postfix(bar.postfix_values, refresh=False)
+    finished.zero_()
+
+
+def _evaluate(cfg, evaluator, agent, device, step, run_dir, writer, bar) -> list[dict[str, Any]]:
+    record_dir = run_dir / "recordings" / f"step{step:07d}" if cfg.record_eval_episodes else None
+    results = evaluator.evaluate(
+        lambda o: agent.act(o, deterministic=True), device, record_dir, cfg.record_eval_episodes
+    )
+    rows = []
+    for env_id, metrics in results.items():
+        rows.append({"step": step, "env_id": env_id, **metrics.as_dict()})
+        for key, value in metrics.as_dict().items():
+            writer.add_scalar(f"eval/{env_id}/{key}", value, step)
+    train_sr = results.get(cfg.env_id, next(iter(results.values()))).sr
+    bar.postfix_values["sr"] = f"{train_sr:.2f}"
+    bar.set_postfix(bar.postfix_values, refresh=False)
+    log.info("step %d: %s", step, {k: asdict(v) for k, v in results.items()})
+    return rows
+
+
+def _write_outputs(cfg, run_dir, step, obs_dim, n, agent, buffer, builder, rng, eval_rows):
+    write_eval_csv(run_dir / "eval.csv", eval_rows)
+    stats = builder.stats.to_dict()
+    atomic_write(run_dir / "replay_stats.json", lambda p: p.write_text(json.dumps(stats, indent=2)))
+    config = OmegaConf.to_container(OmegaConf.structured(cfg))
+    policy = {"step": step, "obs_dim": obs_dim, "config": config, "agent": agent.state_dict()}
+    snapshots = run_dir / "checkpoints"
+    snapshots.mkdir(exist_ok=True)
+    atomic_write(snapshots / f"policy_step{step:07d}.pt", lambda p: torch.save(policy, p))
+    state = dict(
+        policy,
+        num_envs=n,
+        buffer=buffer.state_dict(),
+        builder=builder.state_dict(),
+        rng=rng.get_state(),
+        torch_rng=torch.get_rng_state(),
+        eval_rows=eval_rows,
+    )
+    atomic_write(run_dir / CHECKPOINT, lambda p: torch.save(state, p))

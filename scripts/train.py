@@ -1,0 +1,25 @@
+"""Train SAC with a collision budget: `python scripts/train.py env_id=MCBNav-v0 method=mcb_k2`.
+
+Hydra overrides (`key=value`, `-m` for multirun sweeps) set any TrainConfig field; the run
+directory is Hydra's (`hydra.run.dir=...` moves it); `resume=true` continues a stopped run.
+"""
+
+from pathlib import Path
+
+import hydra
+from hydra.core.hydra_config import HydraConfig
+from omegaconf import DictConfig
+
+from mcb_maniskill.hydra_app import register_schema, to_train_config
+from mcb_maniskill.trainer import train
+
+register_schema()
+
+
+@hydra.main(version_base="1.3", config_path="pkg://mcb_maniskill.conf", config_name="train")
+def main(cfg: DictConfig) -> None:
+    train(to_train_config(cfg), Path(HydraConfig.get().runtime.output_dir))
+
+
+if __name__ == "__main__":
+    main()
