@@ -26,12 +26,13 @@ from mani_skill.agents.base_agent import BaseAgent
 from mani_skill.agents.controllers.pd_base_vel import PDBaseForwardVelControllerConfig
 from mani_skill.agents.registration import register_agent
 
-
 Z_TO_X = sapien.Pose(q=[np.sqrt(0.5), 0.0, -np.sqrt(0.5), 0.0])
 """Rotation taking the x axis to z (SAPIEN cylinders and revolute joints act along x)."""
 
 
-def segment_distance(points: torch.Tensor, segments: torch.Tensor, valid: torch.Tensor) -> torch.Tensor:
+def segment_distance(
+    points: torch.Tensor, segments: torch.Tensor, valid: torch.Tensor
+) -> torch.Tensor:
     """Distance ``[N]`` from each env's point [N, 2] to its nearest valid segment
     (``segments`` [N, S, 4] rows ``(x0, y0, x1, y1)``, ``valid`` [N, S])."""
     a, b = segments[..., :2], segments[..., 2:]

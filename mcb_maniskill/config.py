@@ -80,8 +80,15 @@ def resolve(cfg: TrainConfig) -> TrainConfig:
     for env_id in [cfg.env_id, *cfg.eval_env_ids]:
         if env_id not in ENV_IDS:
             raise ValueError(f"unknown env id {env_id!r}; use one of {list(ENV_IDS)}")
-    positive = ("num_envs", "total_steps", "eval_every", "eval_episodes", "steps_per_epoch",
-                "log_every", "buffer_size")
+    positive = (
+        "num_envs",
+        "total_steps",
+        "eval_every",
+        "eval_episodes",
+        "steps_per_epoch",
+        "log_every",
+        "buffer_size",
+    )
     for name in positive:
         if getattr(cfg, name) < 1:
             raise ValueError(f"{name} must be >= 1, got {getattr(cfg, name)}")
@@ -90,7 +97,8 @@ def resolve(cfg: TrainConfig) -> TrainConfig:
     epoch = cfg.num_envs * cfg.steps_per_epoch
     if cfg.eval_every % epoch:
         raise ValueError(
-            f"eval_every ({cfg.eval_every}) must be a multiple of num_envs * steps_per_epoch ({epoch})"
+            f"eval_every ({cfg.eval_every}) must be a multiple of "
+            f"num_envs * steps_per_epoch ({epoch})"
         )
     if cfg.record_eval_episodes < 0 or cfg.record_train_episodes < 0:
         raise ValueError("record_eval_episodes and record_train_episodes must be >= 0")

@@ -103,8 +103,9 @@ class Evaluator:
             obs, _ = env.reset(seed=self.seed + episode)
             rec = None
             if episode < record and record_dir is not None:
-                rec = episode_recorder(env, record_dir / f"{env_id}_ep{episode:03d}.rrd",
-                                       f"{env_id}/ep{episode:03d}")
+                rec = episode_recorder(
+                    env, record_dir / f"{env_id}_ep{episode:03d}.rrd", f"{env_id}/ep{episode:03d}"
+                )
             for t in range(max_steps):
                 action = policy(obs.to(device)).cpu()
                 step = env.step(action)

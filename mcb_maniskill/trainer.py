@@ -18,6 +18,7 @@ import csv
 import json
 import logging
 import os
+import pickle
 from dataclasses import asdict
 from pathlib import Path
 from typing import Any
@@ -69,10 +70,12 @@ def load_policy(path: Path, device: torch.device | str = "cpu") -> tuple[SAC, Tr
         raise FileNotFoundError(f"checkpoint not found: {path}")
     try:
         state = torch.load(path, map_location=device, weights_only=False)
-        cfg = OmegaConf.to_object(OmegaConf.merge(OmegaConf.structured(TrainConfig), state["config"]))
+        cfg = OmegaConf.to_object(
+            OmegaConf.merge(OmegaConf.structured(TrainConfig), state["config"])
+        )
         agent = make_agent(state["obs_dim"], cfg.num_beams, cfg, torch.device(device))
         agent.load_state_dict(state["agent"])
-    except (KeyError, RuntimeError, EOFError, ValueError) as err:
+    except (pickle.UnpicklingError, KeyError, TypeError, RuntimeError, EOFError, ValueError) as err:
         raise ValueError(f"{path} is not a valid mcb-maniskill checkpoint: {err}") from err
     return agent, cfg
 
@@ -111,7 +114,8 @@ def train(cfg: TrainConfig, run_dir: Path) -> list[dict[str, Any]]:
         state = torch.load(ckpt_path, map_location=device, weights_only=False)
         if state["obs_dim"] != envs.obs_dim or state["num_envs"] != n:
             raise ValueError(
-                f"checkpoint {ckpt_path} has obs_dim={state['obs_dim']}, num_envs={state['num_envs']}; "
+                f"checkpoint {ckpt_path} has obs_dim={state['obs_dim']}, "
+                f"num_envs={state['num_envs']}; "
                 f"this run has obs_dim={envs.obs_dim}, num_envs={n}"
             )
         agent.load_state_dict(state["agent"])
@@ -163,8 +167,9 @@ def train(cfg: TrainConfig, run_dir: Path) -> list[dict[str, Any]]:
                 _log_training(writer, step, losses, finished, bar)
             if step % cfg.eval_every == 0:
                 eval_rows += _evaluate(cfg, evaluator, agent, device, step, run_dir, writer, bar)
-                _write_outputs(cfg, run_dir, step, envs.obs_dim, n, agent, buffer, builder, rng,
-                               eval_rows)
+                _write_outputs(
+                    cfg, run_dir, step, envs.obs_dim, n, agent, buffer, builder, rng, eval_rows
+                )
                 obs = envs.reset(seed=cfg.seed * 1_000_003 + step).to(device)
     finally:
         bar.close()

@@ -169,7 +169,9 @@ class CpuVecEnv(VecEnv):
             ctx = mp.get_context("spawn")
             for kw in kwargs:
                 parent, child = ctx.Pipe()
-                proc = ctx.Process(target=_worker, args=(child, env_id, sim_backend, kw), daemon=True)
+                proc = ctx.Process(
+                    target=_worker, args=(child, env_id, sim_backend, kw), daemon=True
+                )
                 proc.start()
                 self._conns.append(parent)
                 self._procs.append(proc)

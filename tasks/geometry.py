@@ -139,7 +139,9 @@ def point_clearance(points: np.ndarray, segments: np.ndarray) -> np.ndarray:
     """Distance from each point [P, 2] to the nearest segment of ``segments`` [S, 4]."""
     a, b = segments[None, :, :2], segments[None, :, 2:]
     ab = b - a
-    t = np.clip(((points[:, None, :] - a) * ab).sum(-1) / np.maximum((ab * ab).sum(-1), 1e-12), 0, 1)
+    t = np.clip(
+        ((points[:, None, :] - a) * ab).sum(-1) / np.maximum((ab * ab).sum(-1), 1e-12), 0, 1
+    )
     closest = a + t[..., None] * ab
     return np.linalg.norm(points[:, None, :] - closest, axis=-1).min(axis=1)
 

@@ -32,4 +32,3 @@ def cast_rays(
     hit = (denom.abs() > 1e-9) & (t >= 0) & (u >= 0) & (u <= 1) & valid[:, None, :]
     t = torch.where(hit, t, torch.full_like(t, max_range))
     return t.amin(dim=-1).clamp(max=max_range)
-

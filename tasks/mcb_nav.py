@@ -139,7 +139,9 @@ class MCBNavEnv(BaseEnv):
         if collision_budget < 1:
             raise ValueError(f"collision_budget must be >= 1 (K=1 is SCR), got {collision_budget}")
         if num_beams < 1 or lidar_range <= 0:
-            raise ValueError(f"need num_beams >= 1 and lidar_range > 0, got {num_beams}, {lidar_range}")
+            raise ValueError(
+                f"need num_beams >= 1 and lidar_range > 0, got {num_beams}, {lidar_range}"
+            )
         if robot_uids not in self.SUPPORTED_ROBOTS:
             raise ValueError(f"unknown robot {robot_uids!r}; supported: {self.SUPPORTED_ROBOTS}")
         self.collision_budget = int(collision_budget)
@@ -155,7 +157,9 @@ class MCBNavEnv(BaseEnv):
             sim_freq=20,
             control_freq=5,
             spacing=2 * self.ARENA_HALF_SIZE + 2.0,
-            gpu_memory_config=GPUMemoryConfig(max_rigid_contact_count=2**20, max_rigid_patch_count=2**18),
+            gpu_memory_config=GPUMemoryConfig(
+                max_rigid_contact_count=2**20, max_rigid_patch_count=2**18
+            ),
         )
 
     @property
@@ -182,7 +186,9 @@ class MCBNavEnv(BaseEnv):
             spawn_rows.append(self._spawn_pairs(free, i))
             self.layouts.append(layout)
             self._build_layout_actor(layout, i)
-        self.segments, self.segment_valid = _pad([lay.segments() for lay in self.layouts], 4, self.device)
+        self.segments, self.segment_valid = _pad(
+            [lay.segments() for lay in self.layouts], 4, self.device
+        )
         spawn, self.spawn_valid = _pad(spawn_rows, 3, self.device)
         self.spawn_xy, self.spawn_has_partner = spawn[..., :2], spawn[..., 2] > 0
         beams = torch.arange(self.num_beams, device=self.device) * (2 * torch.pi / self.num_beams)
@@ -233,7 +239,9 @@ class MCBNavEnv(BaseEnv):
         start = torch.multinomial(self.spawn_has_partner[env_idx].float(), 1).squeeze(1)
         rows = torch.arange(b, device=self.device)
         start_xy = self.spawn_xy[env_idx, start]
-        far = (self.spawn_xy[env_idx] - start_xy[:, None]).norm(dim=-1) >= self.MIN_START_GOAL_DISTANCE
+        far = (self.spawn_xy[env_idx] - start_xy[:, None]).norm(
+            dim=-1
+        ) >= self.MIN_START_GOAL_DISTANCE
         goal = torch.multinomial((far & self.spawn_valid[env_idx]).float(), 1).squeeze(1)
         self.goal[env_idx] = self.spawn_xy[env_idx, goal]
         yaw = (torch.rand(b, device=self.device) * 2 - 1) * torch.pi
@@ -312,7 +320,9 @@ def _check_action(action, num_envs: int) -> None:
     """Reject wrong-shape and non-finite actions with a clear message."""
     tensor = torch.as_tensor(action)
     if tensor.shape not in ((num_envs, 2), (2,)):
-        raise ValueError(f"action must have shape ({num_envs}, 2) or (2,), got {tuple(tensor.shape)}")
+        raise ValueError(
+            f"action must have shape ({num_envs}, 2) or (2,), got {tuple(tensor.shape)}"
+        )
     if not torch.isfinite(tensor).all():
         raise ValueError(f"action contains NaN or inf: {action}")
 

@@ -129,8 +129,14 @@ def training_layout(rng: np.random.Generator, half_size: float = 2.5) -> Layout:
     lo, hi = -half_size, half_size
     narrow_c = rng.uniform(lo + 0.5, 0.0 - NARROW_GAP)
     wide_c = rng.uniform(0.3 + wide / 2, hi - 0.5 - wide / 2)
-    cuts = [lo, narrow_c - NARROW_GAP / 2, narrow_c + NARROW_GAP / 2, wide_c - wide / 2,
-            wide_c + wide / 2, hi]
+    cuts = [
+        lo,
+        narrow_c - NARROW_GAP / 2,
+        narrow_c + NARROW_GAP / 2,
+        wide_c - wide / 2,
+        wide_c + wide / 2,
+        hi,
+    ]
     pieces = [
         box_polygon(x, (a + b) / 2, 0.05, (b - a) / 2)
         for a, b in zip(cuts[::2], cuts[1::2], strict=True)

@@ -1,0 +1,125 @@
+"""End-to-end training on the CPU backend: artefacts, determinism, resume, bad input."""
+
+from __future__ import annotations
+
+import csv
+import json
+import math
+
+import pytest
+import torch
+from hydra import compose, initialize_config_module
+from hydra.errors import ConfigCompositionException
+from omegaconf import OmegaConf
+
+from mcb_maniskill.config import TrainConfig, resolve
+from mcb_maniskill.hydra_app import CONFIG_MODULE, register_schema, to_train_config
+from mcb_maniskill.trainer import CHECKPOINT, load_policy, train
+
+SHORT = [
+    "total_steps=600",
+    "eval_every=300",
+    "eval_episodes=2",
+    "learning_starts=200",
+    "log_every=100",
+    "method=mcb_k2_pf3",
+    "seed=7",
+    "sac.batch_size=32",
+]
+
+
+def compose_cfg(*overrides: str) -> TrainConfig:
+    register_schema()
+    with initialize_config_module(CONFIG_MODULE, version_base="1.3"):
+        return to_train_config(compose("train", overrides=[*SHORT, *overrides]))
+
+
+def read_eval(run_dir):
+    with (run_dir / "eval.csv").open() as f:
+        return list(csv.DictReader(f))
+
+
+@pytest.fixture(scope="module")
+def full_run(tmp_path_factory):
+    run_dir = tmp_path_factory.mktemp("full")
+    train(compose_cfg(), run_dir)
+    return run_dir
+
+
+def test_run_directory_has_every_artefact(full_run):
+    rows = read_eval(full_run)
+    assert [r["step"] for r in rows] == ["300", "300", "600", "600"]
+    assert {r["env_id"] for r in rows} == {"MCBNav-v0", "MCBNavUnseen-v0"}
+    for r in rows:
+        sr, av, ael, ans = (float(r[k]) for k in ("sr", "av", "ael", "ans"))
+        assert 0.0 <= sr <= 1.0 and 0.0 <= av <= 0.5 + 1e-3
+        assert 1.0 <= ael <= 200.0 and -1.0 <= ans <= 1.0
+    stats = json.loads((full_run / "replay_stats.json").read_text())
+    assert stats["transitions"] == 600
+    for key in ("candidate_ratio", "pf_filtered_ratio", "stored_collision_ratio"):
+        assert 0.0 <= stats[key] <= 1.0
+    assert stats["stored"] <= stats["transitions"]
+    config = OmegaConf.load(full_run / "config.yaml")
+    assert (config.method, config.collision_budget, config.pf_tau_deg) == ("mcb_k2_pf3", 2, 3.0)
+    assert list((full_run / "tb").glob("events.out.tfevents.*"))
+    assert sorted(p.name for p in (full_run / "checkpoints").iterdir()) == [
+        "policy_step0000300.pt",
+        "policy_step0000600.pt",
+    ]
+    agent, cfg = load_policy(full_run / CHECKPOINT)
+    assert cfg.method == "mcb_k2_pf3"
+    action = agent.act(torch.zeros(1, 40), deterministic=True)
+    assert action.shape == (1, 2) and torch.isfinite(action).all()
+
+
+def test_same_seed_gives_same_eval_csv(full_run, tmp_path):
+    train(compose_cfg(), tmp_path)
+    assert read_eval(tmp_path) == read_eval(full_run)
+
+
+def test_resume_continues_like_an_uninterrupted_run(full_run, tmp_path):
+    train(compose_cfg("total_steps=300"), tmp_path)
+    assert [r["step"] for r in read_eval(tmp_path)] == ["300", "300"]
+    train(compose_cfg("resume=true"), tmp_path)
+    assert read_eval(tmp_path) == read_eval(full_run)
+    assert json.loads((tmp_path / "replay_stats.json").read_text()) == json.loads(
+        (full_run / "replay_stats.json").read_text()
+    )
+
+
+def test_hydra_rejects_unknown_keys_and_bad_types():
+    with pytest.raises(ConfigCompositionException):
+        compose_cfg("no_such_key=1")
+    with pytest.raises(ConfigCompositionException):
+        compose_cfg("seed=abc")
+
+
+@pytest.mark.parametrize(
+    "override, message",
+    [
+        ({"method": "nope"}, "unknown method"),
+        ({"env_id": "Nope-v0"}, "unknown env id"),
+        ({"method": "custom", "collision_budget": 0}, "collision_budget must be >= 1"),
+        ({"method": "custom", "collision_budget": 2, "pf_tau_deg": -1.0}, "pf_tau_deg"),
+        ({"method": "custom", "collision_budget": 2, "pf_tau_deg": math.nan}, "pf_tau_deg"),
+        ({"method": "custom"}, "explicit collision_budget"),
+        ({"method": "scr", "collision_budget": 3}, "method=custom"),
+        ({"eval_every": 5000, "total_steps": 1000}, "eval_every"),
+    ],
+)
+def test_bad_config_fails_before_training(override, message):
+    with pytest.raises(ValueError, match=message):
+        resolve(TrainConfig(**override))
+
+
+def test_resume_errors(tmp_path, full_run):
+    with pytest.raises(FileNotFoundError, match="no checkpoint"):
+        train(compose_cfg("resume=true"), tmp_path)
+    (tmp_path / CHECKPOINT).write_bytes((full_run / CHECKPOINT).read_bytes())
+    with pytest.raises(ValueError, match="obs_dim"):
+        train(compose_cfg("resume=true", "num_beams=24"), tmp_path)
+    with pytest.raises(FileNotFoundError):
+        load_policy(tmp_path / "missing.pt")
+    (tmp_path / "corrupt.pt").write_bytes(b"not a checkpoint")
+    with pytest.raises(ValueError, match="not a valid"):
+        load_policy(tmp_path / "corrupt.pt")
