@@ -57,6 +57,9 @@ from typing import Any
 import numpy as np
 import rerun as rr
 import rerun.blueprint as rrb
+import trimesh
+
+from tasks.geometry import prism_mesh
 
 logger = logging.getLogger(__name__)
 
@@ -87,61 +90,20 @@ def _numpy(x: Any) -> np.ndarray:
     return np.array(x, dtype=np.float64)
 
 
-def prism_mesh(polygon: np.ndarray, height: float) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
-    """Triangulate a convex CCW polygon extruded to ``height``: side quads plus top/bottom fans.
-
-    Faces do not share vertices so each carries its own flat normal. Returns
-    ``(vertices [V, 3], normals [V, 3], triangles [F, 3])``, triangles wound outwards.
-    """
-    poly = np.asarray(polygon, dtype=np.float32)
-    if poly.ndim != 2 or poly.shape[1] != 2 or len(poly) < 3:
-        raise ValueError(f"polygon must be a [P >= 3, 2] array, got shape {poly.shape}")
-    n = len(poly)
-    nxt = np.roll(poly, -1, axis=0)
-    zeros, tops = np.zeros(n, np.float32), np.full(n, height, np.float32)
-    # Sides: quad i = (b_i, b_i+1, t_i+1, t_i), outward normal = edge rotated clockwise.
-    quads = np.stack(
-        [
-            np.column_stack([poly, zeros]),
-            np.column_stack([nxt, zeros]),
-            np.column_stack([nxt, tops]),
-            np.column_stack([poly, tops]),
-        ],
-        axis=1,
-    ).reshape(-1, 3)
-    edge = nxt - poly
-    side_n = np.column_stack([edge[:, 1], -edge[:, 0], zeros])
-    side_n /= np.linalg.norm(side_n, axis=1, keepdims=True)
-    base = 4 * np.arange(n)[:, None]
-    side_tri = np.concatenate([base + [0, 1, 2], base + [0, 2, 3]])
-    # Caps: fans around vertex 0, CCW seen from above for the top, reversed for the bottom.
-    fan = np.column_stack([np.zeros(n - 2, int), np.arange(1, n - 1), np.arange(2, n)])
-    bottom0, top0 = 4 * n, 5 * n
-    vertices = np.concatenate(
-        [quads, np.column_stack([poly, zeros]), np.column_stack([poly, tops])]
-    )
-    normals = np.concatenate(
-        [np.repeat(side_n, 4, axis=0), np.tile([0, 0, -1], (n, 1)), np.tile([0, 0, 1], (n, 1))]
-    ).astype(np.float32)
-    triangles = np.concatenate([side_tri, bottom0 + fan[:, [0, 2, 1]], top0 + fan])
-    return vertices, normals, triangles
-
-
 def _obstacle_mesh(obstacle: ObstaclePrisms) -> rr.Mesh3D:
     """All convex pieces of one obstacle as a single Mesh3D."""
     if not obstacle.polygons:
         raise ValueError("an obstacle needs at least one polygon")
-    vertices, normals, triangles, offset = [], [], [], 0
-    for polygon in obstacle.polygons:
-        v, nrm, tri = prism_mesh(polygon, obstacle.height)
-        vertices.append(v)
-        normals.append(nrm)
-        triangles.append(tri + offset)
-        offset += len(v)
+    polygons = [np.asarray(p, dtype=np.float64) for p in obstacle.polygons]
+    for poly in polygons:
+        if poly.ndim != 2 or poly.shape[1] != 2 or len(poly) < 3:
+            raise ValueError(f"polygon must be a [P >= 3, 2] array, got shape {poly.shape}")
+    mesh = trimesh.util.concatenate([prism_mesh(p, obstacle.height) for p in polygons])
+    mesh.unmerge_vertices()  # one vertex per face corner: flat shading per face
     return rr.Mesh3D(
-        vertex_positions=np.concatenate(vertices),
-        vertex_normals=np.concatenate(normals),
-        triangle_indices=np.concatenate(triangles),
+        vertex_positions=mesh.vertices.astype(np.float32),
+        vertex_normals=mesh.vertex_normals.astype(np.float32),
+        triangle_indices=mesh.faces,
         albedo_factor=_OBSTACLE_COLOR,
     )
 

@@ -11,7 +11,7 @@ import numpy as np
 import pytest
 from rerun.chunk import RrdReader
 
-from mcb_maniskill.recording import EpisodeRecorder, ObstaclePrisms, prism_mesh
+from mcb_maniskill.recording import EpisodeRecorder, ObstaclePrisms
 
 N_STEPS = 30
 N_BEAMS = 16
@@ -91,19 +91,6 @@ def _rows(rrd: Path, entity: str, column: str) -> list[tuple[int, object]]:
 def _column(rrd: Path, entity: str, column: str) -> list:
     """Values of ``column`` of ``entity``, one per row, in step order."""
     return [value for _, value in _rows(rrd, entity, column)]
-
-
-def test_prism_mesh_is_closed_and_outward():
-    vertices, normals, triangles = prism_mesh(SQUARE, 2.0)
-    n = len(SQUARE)
-    assert vertices.shape == normals.shape == (6 * n, 3)
-    assert triangles.shape == (2 * n + 2 * (n - 2), 3)
-    a, b, c = (vertices[triangles[:, i]] for i in range(3))
-    face_normal = np.cross(b - a, c - a)
-    centre = np.array([0.5, 0.5, 1.0])
-    assert np.all(np.einsum("ij,ij->i", face_normal, (a + b + c) / 3 - centre) > 0)
-    assert np.all(np.einsum("ij,ij->i", face_normal, normals[triangles[:, 0]]) > 0)
-    assert np.isclose(np.abs(face_normal).sum(axis=1).sum() / 2, 4 * 2.0 + 2 * 1.0)  # area
 
 
 def test_file_is_complete_and_alone(rrd: Path):
