@@ -103,3 +103,31 @@ def resolve(cfg: TrainConfig) -> TrainConfig:
     if cfg.record_eval_episodes < 0 or cfg.record_train_episodes < 0:
         raise ValueError("record_eval_episodes and record_train_episodes must be >= 0")
     return cfg
+
+
+@dataclass
+class EvalConfig:
+    """``scripts/eval.py``: strict evaluation of one checkpoint on one env id.
+
+    Writes ``metrics.json`` and the first ``record`` episodes as rerun ``.rrd`` files
+    into the Hydra run directory.
+    """
+
+    checkpoint: str = "???"
+    env_id: str = "MCBNav-v0"
+    episodes: int = 50
+    seed: int = 10_000
+    layout_seed: int | None = None  # null: the checkpoint's training layout seed
+    record: int = 0
+    device: str = "cpu"
+
+
+def check_eval(cfg: EvalConfig) -> EvalConfig:
+    """Reject bad evaluation input before any env is built."""
+    if cfg.env_id not in ENV_IDS:
+        raise ValueError(f"unknown env id {cfg.env_id!r}; use one of {list(ENV_IDS)}")
+    if cfg.episodes < 1:
+        raise ValueError(f"episodes must be >= 1, got {cfg.episodes}")
+    if not 0 <= cfg.record <= cfg.episodes:
+        raise ValueError(f"record must be in [0, episodes={cfg.episodes}], got {cfg.record}")
+    return cfg

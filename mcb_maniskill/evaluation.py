@@ -11,6 +11,8 @@ Metrics (paper, "Evaluation Metrics"):
 
 from __future__ import annotations
 
+import json
+import logging
 from collections.abc import Callable
 from dataclasses import asdict, dataclass
 from pathlib import Path
@@ -20,8 +22,12 @@ import torch
 
 from tasks import MAX_EPISODE_STEPS
 
+from .checkpoint import atomic_write, load_policy
+from .config import EvalConfig, check_eval
 from .recording import EpisodeRecorder
 from .vec_env import make_single_env
+
+log = logging.getLogger(__name__)
 
 Policy = Callable[[torch.Tensor], torch.Tensor]
 
@@ -132,3 +138,44 @@ class Evaluator:
     def close(self) -> None:
         for env in self.envs.values():
             env.close()
+
+
+def writable_dir(path: Path) -> Path:
+    """Create ``path`` if needed and make sure files can be written there."""
+    try:
+        path.mkdir(parents=True, exist_ok=True)
+        probe = path / ".write_test"
+        probe.write_text("")
+        probe.unlink()
+    except OSError as err:
+        raise OSError(f"output directory {path} is not writable: {err}") from err
+    return path
+
+
+def evaluate_checkpoint(cfg: EvalConfig, out_dir: Path) -> dict[str, float]:
+    """Evaluate ``cfg.checkpoint`` with the strict protocol; writes ``metrics.json``
+    (and recordings under ``recordings/``) into ``out_dir`` and returns the metrics."""
+    cfg = check_eval(cfg)
+    out_dir = writable_dir(Path(out_dir))
+    device = torch.device(cfg.device)
+    agent, train_cfg = load_policy(Path(cfg.checkpoint), device)
+    layout_seed = train_cfg.layout_seed if cfg.layout_seed is None else cfg.layout_seed
+    evaluator = Evaluator([cfg.env_id], cfg.episodes, cfg.seed, layout_seed)
+    try:
+        metrics = evaluator.evaluate(
+            lambda o: agent.act(o, deterministic=True),
+            device,
+            out_dir / "recordings",
+            cfg.record,
+        )[cfg.env_id]
+    finally:
+        evaluator.close()
+    result = dict(
+        checkpoint=str(cfg.checkpoint),
+        env_id=cfg.env_id,
+        episodes=cfg.episodes,
+        **metrics.as_dict(),
+    )
+    atomic_write(out_dir / "metrics.json", lambda p: p.write_text(json.dumps(result, indent=2)))
+    log.info("%s on %s: %s", cfg.checkpoint, cfg.env_id, metrics.as_dict())
+    return result

@@ -5,16 +5,17 @@ from __future__ import annotations
 from hydra.core.config_store import ConfigStore
 from omegaconf import DictConfig, OmegaConf
 
-from .config import TrainConfig
+from .config import EvalConfig, TrainConfig
 
 CONFIG_MODULE = "mcb_maniskill.conf"
 
 
 def register_schema() -> None:
-    """Make ``train_schema`` (the typed TrainConfig) available to config defaults lists."""
+    """Make the typed schemas available to the config defaults lists."""
     ConfigStore.instance().store(name="train_schema", node=TrainConfig)
+    ConfigStore.instance().store(name="eval_schema", node=EvalConfig)
 
 
-def to_train_config(cfg: DictConfig) -> TrainConfig:
-    """The typed config of a composed Hydra config (the ``hydra`` node dropped)."""
+def to_object(cfg: DictConfig) -> TrainConfig | EvalConfig:
+    """The typed dataclass of a composed Hydra config."""
     return OmegaConf.to_object(cfg)

@@ -17,8 +17,6 @@ from __future__ import annotations
 import csv
 import json
 import logging
-import os
-import pickle
 from dataclasses import asdict
 from pathlib import Path
 from typing import Any
@@ -28,24 +26,16 @@ from omegaconf import OmegaConf
 from torch.utils.tensorboard import SummaryWriter
 from tqdm import tqdm
 
+from .checkpoint import CHECKPOINT, atomic_write, make_agent
 from .config import TrainConfig, resolve
 from .evaluation import Evaluator
 from .replay import ReplayBuffer
-from .sac import SAC
 from .transitions import TransitionBuilder
 from .vec_env import make_vec_env
 
 log = logging.getLogger(__name__)
 
 EVAL_COLUMNS = ["step", "env_id", "sr", "av", "ael", "ans"]
-CHECKPOINT = "checkpoint.pt"
-
-
-def atomic_write(path: Path, write) -> None:
-    """Call ``write(tmp_path)`` and move the result over ``path`` in one rename."""
-    tmp = path.with_name(f".{path.name}.tmp")
-    write(tmp)
-    os.replace(tmp, path)
 
 
 def write_eval_csv(path: Path, rows: list[dict[str, Any]]) -> None:
@@ -56,28 +46,6 @@ def write_eval_csv(path: Path, rows: list[dict[str, Any]]) -> None:
             writer.writerows(rows)
 
     atomic_write(path, write)
-
-
-def make_agent(obs_dim: int, num_beams: int, cfg: TrainConfig, device: torch.device) -> SAC:
-    return SAC(obs_dim, 2, num_beams, cfg.lidar_range, cfg.sac, device)
-
-
-def load_policy(path: Path, device: torch.device | str = "cpu") -> tuple[SAC, TrainConfig]:
-    """The agent and config stored in a training checkpoint (``checkpoint.pt`` or a policy
-    snapshot); raises a clear error for a missing or unreadable file."""
-    path = Path(path)
-    if not path.is_file():
-        raise FileNotFoundError(f"checkpoint not found: {path}")
-    try:
-        state = torch.load(path, map_location=device, weights_only=False)
-        cfg = OmegaConf.to_object(
-            OmegaConf.merge(OmegaConf.structured(TrainConfig), state["config"])
-        )
-        agent = make_agent(state["obs_dim"], cfg.num_beams, cfg, torch.device(device))
-        agent.load_state_dict(state["agent"])
-    except (pickle.UnpicklingError, KeyError, TypeError, RuntimeError, EOFError, ValueError) as err:
-        raise ValueError(f"{path} is not a valid mcb-maniskill checkpoint: {err}") from err
-    return agent, cfg
 
 
 def train(cfg: TrainConfig, run_dir: Path) -> list[dict[str, Any]]:

@@ -10,7 +10,7 @@ import hydra
 from hydra.core.hydra_config import HydraConfig
 from omegaconf import DictConfig
 
-from mcb_maniskill.hydra_app import register_schema, to_train_config
+from mcb_maniskill.hydra_app import register_schema, to_object
 from mcb_maniskill.trainer import train
 
 register_schema()
@@ -18,7 +18,7 @@ register_schema()
 
 @hydra.main(version_base="1.3", config_path="pkg://mcb_maniskill.conf", config_name="train")
 def main(cfg: DictConfig) -> None:
-    train(to_train_config(cfg), Path(HydraConfig.get().runtime.output_dir))
+    train(to_object(cfg), Path(HydraConfig.get().runtime.output_dir))
 
 
 if __name__ == "__main__":

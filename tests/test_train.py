@@ -12,9 +12,10 @@ from hydra import compose, initialize_config_module
 from hydra.errors import ConfigCompositionException
 from omegaconf import OmegaConf
 
+from mcb_maniskill.checkpoint import CHECKPOINT, load_policy
 from mcb_maniskill.config import TrainConfig, resolve
-from mcb_maniskill.hydra_app import CONFIG_MODULE, register_schema, to_train_config
-from mcb_maniskill.trainer import CHECKPOINT, load_policy, train
+from mcb_maniskill.hydra_app import CONFIG_MODULE, register_schema, to_object
+from mcb_maniskill.trainer import train
 
 SHORT = [
     "total_steps=600",
@@ -31,7 +32,7 @@ SHORT = [
 def compose_cfg(*overrides: str) -> TrainConfig:
     register_schema()
     with initialize_config_module(CONFIG_MODULE, version_base="1.3"):
-        return to_train_config(compose("train", overrides=[*SHORT, *overrides]))
+        return to_object(compose("train", overrides=[*SHORT, *overrides]))
 
 
 def read_eval(run_dir):

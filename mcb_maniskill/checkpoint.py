@@ -1,0 +1,47 @@
+"""Checkpoint files: atomic writes, agent construction and loading a stored policy."""
+
+from __future__ import annotations
+
+import os
+import pickle
+from collections.abc import Callable
+from pathlib import Path
+
+import torch
+from omegaconf import OmegaConf
+
+from .config import TrainConfig
+from .sac import SAC
+
+CHECKPOINT = "checkpoint.pt"
+"""File name of the resumable training state in a run directory."""
+
+
+def atomic_write(path: Path, write: Callable[[Path], object]) -> None:
+    """Call ``write(tmp_path)`` and move the result over ``path`` in one rename."""
+    tmp = path.with_name(f".{path.name}.tmp")
+    write(tmp)
+    os.replace(tmp, path)
+
+
+def make_agent(obs_dim: int, num_beams: int, cfg: TrainConfig, device: torch.device) -> SAC:
+    """The SAC agent of a run: 2-D actions, the first ``num_beams`` inputs are LiDAR ranges."""
+    return SAC(obs_dim, 2, num_beams, cfg.lidar_range, cfg.sac, device)
+
+
+def load_policy(path: Path, device: torch.device | str = "cpu") -> tuple[SAC, TrainConfig]:
+    """The agent and config stored in a training checkpoint (``checkpoint.pt`` or a policy
+    snapshot); raises a clear error for a missing or unreadable file."""
+    path = Path(path)
+    if not path.is_file():
+        raise FileNotFoundError(f"checkpoint not found: {path}")
+    try:
+        state = torch.load(path, map_location=device, weights_only=False)
+        cfg = OmegaConf.to_object(
+            OmegaConf.merge(OmegaConf.structured(TrainConfig), state["config"])
+        )
+        agent = make_agent(state["obs_dim"], cfg.num_beams, cfg, torch.device(device))
+        agent.load_state_dict(state["agent"])
+    except (pickle.UnpicklingError, KeyError, TypeError, RuntimeError, EOFError, ValueError) as err:
+        raise ValueError(f"{path} is not a valid mcb-maniskill checkpoint: {err}") from err
+    return agent, cfg
