@@ -1,0 +1,134 @@
+"""Seeding, layout families, narrow passages, and partial resets of CPU vector envs."""
+
+from __future__ import annotations
+
+import numpy as np
+import pytest
+import torch
+
+from mcb_maniskill.vec_env import make_vec_env
+from tasks.geometry import Layout, point_clearance
+from tasks.scenes import FAMILIES
+
+ENV_IDS = ("MCBNav-v0", "MCBNavUnseen-v0")
+FAMILY_OF = {"MCBNav-v0": "train", "MCBNavUnseen-v0": "unseen"}
+ROBOT_DIAMETER = 0.36
+
+
+@pytest.fixture(scope="module")
+def twins(nav):
+    """Two separately made envs per env id, with the same layout seed."""
+    return {env_id: [nav.make(env_id, layout_seed=3) for _ in range(2)] for env_id in ENV_IDS}
+
+
+def snapshot(env) -> dict[str, torch.Tensor]:
+    u = env.unwrapped
+    return dict(
+        segments=u.segments.clone(),
+        valid=u.segment_valid.clone(),
+        start=u.agent.pose2d.clone(),
+        goal=u.goal.clone(),
+    )
+
+
+def kinds(layout: Layout) -> set[str]:
+    return {o.kind for o in layout.obstacles}
+
+
+@pytest.mark.parametrize("env_id", ENV_IDS)
+def test_same_seed_gives_same_layout_start_and_goal(twins, env_id):
+    a, b = twins[env_id]
+    obs_a, _ = a.reset(seed=11)
+    obs_b, _ = b.reset(seed=11)
+    first, second = snapshot(a), snapshot(b)
+    for key in first:
+        assert torch.equal(first[key], second[key]), key
+    assert torch.equal(obs_a, obs_b)
+    # another episode seed moves start and goal, and the layout persists
+    a.reset(seed=12)
+    again = snapshot(a)
+    assert torch.equal(again["segments"], first["segments"])
+    assert not torch.equal(again["start"], first["start"])
+    assert not torch.equal(again["goal"], first["goal"])
+
+
+@pytest.mark.parametrize("kwargs", [dict(layout_offset=1), dict(layout_seed=4)])
+def test_other_layout_offset_or_seed_gives_another_layout(nav, twins, kwargs):
+    reference = twins["MCBNav-v0"][0].unwrapped.layouts[0]
+    other = nav.make("MCBNav-v0", **kwargs).unwrapped.layouts[0]
+    ref_segments, other_segments = reference.segments(), other.segments()
+    assert ref_segments.shape != other_segments.shape or not np.allclose(
+        ref_segments, other_segments
+    )
+
+
+def test_unseen_family_uses_other_obstacle_kinds(twins):
+    seen = {f: set() for f in FAMILIES}
+    for family, make_layout in FAMILIES.items():
+        for seed in range(10):
+            seen[family] |= kinds(make_layout(np.random.default_rng([seed, 0]), 2.5))
+    assert seen["train"].isdisjoint(seen["unseen"]), seen
+    assert len(seen["train"]) >= 3 and len(seen["unseen"]) >= 3
+    for env_id, (env, _) in twins.items():
+        assert kinds(env.unwrapped.layouts[0]) <= seen[FAMILY_OF[env_id]]
+
+
+def narrow_passage(layout: Layout) -> tuple[np.ndarray, np.ndarray]:
+    """Midpoint of the layout's narrow passage and the unit direction through it."""
+    by_kind = {o.kind: o for o in layout.obstacles}
+    if "divider" in by_kind:  # a straight wall of pieces; the narrowest cut between pieces
+        pieces = by_kind["divider"].polygons
+        points = np.concatenate(pieces)
+        along = np.eye(2)[np.argmax(np.ptp(points, axis=0))]
+        across = np.array([-along[1], along[0]])
+        spans = sorted(((p @ along).min(), (p @ along).max()) for p in pieces)
+        cuts = [(end, begin) for (_, end), (begin, _) in zip(spans, spans[1:], strict=False)]
+        lo, hi = min(cuts, key=lambda c: c[1] - c[0])
+        return along * (lo + hi) / 2 + across * (points @ across).mean(), across
+    walls = by_kind["corridor"].polygons  # two parallel boxes; first edge runs lengthwise
+    edge = walls[0][1] - walls[0][0]
+    return np.concatenate(walls).mean(axis=0), edge / np.linalg.norm(edge)
+
+
+@pytest.mark.parametrize("family", list(FAMILIES))
+def test_every_layout_has_a_narrow_passage_the_robot_fits_through(family):
+    for seed in range(8):
+        layout = FAMILIES[family](np.random.default_rng([seed, 0]), 2.5)
+        centre, through = narrow_passage(layout)
+        width = 2 * point_clearance(centre[None], layout.segments())[0]
+        assert ROBOT_DIAMETER < width <= ROBOT_DIAMETER + 0.2, (seed, width)
+        # the passage is part of the one free region, and so are both of its sides
+        free = layout.free_points(ROBOT_DIAMETER / 2, 0.0)
+        for offset in (-0.6, 0.0, 0.6):
+            point = centre + offset * through
+            assert np.linalg.norm(free - point, axis=1).min() < 0.05, (seed, offset)
+
+
+def test_done_cpu_env_is_reset_and_the_other_keeps_its_state():
+    vec = make_vec_env("MCBNav-v0", num_envs=2, collision_budget=1)
+    try:
+        obs = vec.reset(seed=0)
+        drive_and_idle = torch.tensor([[1.0, 0.0], [-1.0, 0.0]])
+        for _ in range(100):
+            result = vec.step(drive_and_idle)
+            if result.done.any():
+                break
+            obs = result.obs
+        info = result.info
+        assert result.terminated.tolist() == [True, False] and not result.truncated.any()
+        # the step's own events, not those of the reset that followed
+        assert info["collision"][0] or info["success"][0]
+        if info["collision"][0]:
+            assert info["budget_exhausted"][0] and info["collision_count"][0] == 1
+        # env 1 idles: it is neither reset nor disturbed
+        torch.testing.assert_close(result.obs[1], obs[1], atol=1e-4, rtol=0)
+        assert torch.equal(result.final_obs[1], result.obs[1])
+        # env 0: the true final observation, then a fresh episode at rest, goal >= 2 m away
+        assert (result.final_obs[0] - result.obs[0]).abs().max() > 0.1
+        torch.testing.assert_close(result.obs[0, -2:], torch.zeros(2), atol=1e-5, rtol=0)
+        assert result.obs[0, -4] >= 2.0 - 1e-4
+        idle = vec.step(torch.tensor([[-1.0, 0.0], [-1.0, 0.0]]))
+        assert idle.info["collision_count"].tolist() == [0, 0]
+        torch.testing.assert_close(idle.obs, result.obs, atol=1e-4, rtol=0)
+    finally:
+        vec.close()
