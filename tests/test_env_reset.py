@@ -7,6 +7,7 @@ import pytest
 import torch
 
 from mcb_maniskill.vec_env import make_vec_env
+from tasks import MCBNavEnv
 from tasks.geometry import Layout, point_clearance
 from tasks.scenes import FAMILIES
 
@@ -123,10 +124,10 @@ def test_done_cpu_env_is_reset_and_the_other_keeps_its_state():
         # env 1 idles: it is neither reset nor disturbed
         torch.testing.assert_close(result.obs[1], obs[1], atol=1e-4, rtol=0)
         assert torch.equal(result.final_obs[1], result.obs[1])
-        # env 0: the true final observation, then a fresh episode at rest, goal >= 2 m away
+        # env 0: the true final observation, then a fresh episode at rest, goal far away
         assert (result.final_obs[0] - result.obs[0]).abs().max() > 0.1
         torch.testing.assert_close(result.obs[0, -2:], torch.zeros(2), atol=1e-5, rtol=0)
-        assert result.obs[0, -4] >= 2.0 - 1e-4
+        assert result.obs[0, -4] >= MCBNavEnv.MIN_START_GOAL_DISTANCE - 1e-4
         idle = vec.step(torch.tensor([[-1.0, 0.0], [-1.0, 0.0]]))
         assert idle.info["collision_count"].tolist() == [0, 0]
         torch.testing.assert_close(idle.obs, result.obs, atol=1e-4, rtol=0)
