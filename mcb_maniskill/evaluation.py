@@ -17,14 +17,13 @@ from collections.abc import Callable
 from dataclasses import asdict, dataclass
 from pathlib import Path
 
-import gymnasium as gym
 import torch
 
 from tasks import MAX_EPISODE_STEPS
 
 from .checkpoint import atomic_write, load_policy
 from .config import EvalConfig, check_eval
-from .recording import EpisodeRecorder
+from .episode_recording import SubEnvRecorder
 from .vec_env import make_single_env
 
 log = logging.getLogger(__name__)
@@ -41,45 +40,6 @@ class EvalMetrics:
 
     def as_dict(self) -> dict[str, float]:
         return asdict(self)
-
-
-def episode_recorder(env: gym.Env, path: Path, name: str) -> EpisodeRecorder:
-    """A recorder for the episode that ``env`` (one CPU env) has just been reset into."""
-    base = env.unwrapped
-    layout = [(o.polygons, o.height) for o in base.layouts[0].all_obstacles]
-    return EpisodeRecorder(
-        path,
-        layout,
-        robot_radius=base.agent.footprint.bounding_radius,
-        goal=base.goal[0].cpu().numpy(),
-        goal_radius=base.GOAL_RADIUS,
-        beam_angles=base.beam_angles.cpu().numpy(),
-        max_range=base.lidar_range,
-        episode_name=name,
-    )
-
-
-def log_env_step(rec: EpisodeRecorder, env: gym.Env, t: int, step: tuple, action) -> None:
-    """Buffer the result ``step = (obs, reward, terminated, truncated, info)`` of step ``t``."""
-    obs, reward, terminated, truncated, info = step
-    base = env.unwrapped
-    rec.log_step(
-        t=t,
-        sim_time=(t + 1) * base.control_timestep,
-        pose=base.agent.pose2d[0],
-        ranges=obs[0, : base.num_beams],
-        action=action[0],
-        v=obs[0, -2],
-        w=obs[0, -1],
-        reward=reward[0],
-        collision_count=info["collision_count"][0],
-        collision=info["collision"][0],
-        local_termination=info["local_termination"][0],
-        budget_exhausted=info["budget_exhausted"][0],
-        success=info["success"][0],
-        timeout=truncated[0],
-        reset=terminated[0] | truncated[0],
-    )
 
 
 class Evaluator:
@@ -109,21 +69,18 @@ class Evaluator:
             obs, _ = env.reset(seed=self.seed + episode)
             rec = None
             if episode < record and record_dir is not None:
-                rec = episode_recorder(
-                    env, record_dir / f"{env_id}_ep{episode:03d}.rrd", f"{env_id}/ep{episode:03d}"
-                )
-            for t in range(max_steps):
+                name = f"{env_id}_ep{episode:03d}"
+                rec = SubEnvRecorder(env, record_dir / f"{name}.rrd", name)
+            for length in range(1, max_steps + 1):  # noqa: B007 (length is used below)
                 action = policy(obs.to(device)).cpu()
-                step = env.step(action)
-                obs, _, terminated, truncated, info = step
+                obs, reward, terminated, truncated, info = env.step(action)
                 velocity_sum += float(obs[0, -2])
                 if rec is not None:
-                    log_env_step(rec, env, t, step, action)
+                    rec.log(obs, action, reward, terminated, truncated, info)
                 if terminated[0] or truncated[0]:
                     break
             if rec is not None:
                 rec.close()
-            length = t + 1
             lengths += length
             success = bool(info["success"][0])
             successes += success

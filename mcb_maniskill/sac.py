@@ -171,9 +171,12 @@ class SAC(nn.Module):
         self.log_alpha = nn.Parameter(torch.tensor(math.log(cfg.init_alpha)))
         self.to(self.device)
 
-        self.actor_opt = torch.optim.Adam(self.actor.parameters(), lr=cfg.actor_lr)
-        self.critic_opt = torch.optim.Adam(self.critic.parameters(), lr=cfg.critic_lr)
-        self.alpha_opt = torch.optim.Adam([self.log_alpha], lr=cfg.alpha_lr)
+        # fused Adam: one kernel per optimizer step instead of a Python loop over parameters
+        self.actor_opt = torch.optim.Adam(self.actor.parameters(), lr=cfg.actor_lr, fused=True)
+        self.critic_opt = torch.optim.Adam(self.critic.parameters(), lr=cfg.critic_lr, fused=True)
+        self.alpha_opt = torch.optim.Adam([self.log_alpha], lr=cfg.alpha_lr, fused=True)
+        self._critic_params = list(self.critic.parameters())
+        self._target_params = list(self.target_critic.parameters())
         self.generator = torch.Generator(device=self.device)
         self.generator.manual_seed(int(torch.randint(0, 2**62, ())))
 
@@ -201,13 +204,16 @@ class SAC(nn.Module):
         critic_loss.backward()
         self.critic_opt.step()
 
-        # Actor: maximise the soft value under the (just updated) critics.
+        # Actor: maximise the soft value under the (just updated) critics. The critics are
+        # frozen for this backward pass: their gradients would be discarded anyway.
         action, log_prob = self.actor.sample(batch.obs, self.generator)
+        self.critic.requires_grad_(False)
         q_pi = self.critic(batch.obs, action).min(dim=0).values
         actor_loss = (alpha * log_prob - q_pi).mean()
         self.actor_opt.zero_grad()
         actor_loss.backward()
         self.actor_opt.step()
+        self.critic.requires_grad_(True)
 
         # Temperature: drive the policy entropy towards the target entropy.
         alpha_loss = -(self.log_alpha * (log_prob.detach() + self.target_entropy)).mean()
@@ -217,10 +223,7 @@ class SAC(nn.Module):
 
         # Polyak averaging of the target critics.
         with torch.no_grad():
-            for target, source in zip(
-                self.target_critic.parameters(), self.critic.parameters(), strict=True
-            ):
-                target.lerp_(source, cfg.tau)
+            torch._foreach_lerp_(self._target_params, self._critic_params, cfg.tau)
 
         return {
             "critic_loss": critic_loss.detach(),

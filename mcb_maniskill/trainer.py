@@ -28,6 +28,7 @@ from tqdm import tqdm
 
 from .checkpoint import CHECKPOINT, atomic_write, make_agent
 from .config import TrainConfig, resolve
+from .episode_recording import SubEnvRecorder
 from .evaluation import Evaluator
 from .replay import ReplayBuffer
 from .transitions import TransitionBuilder
@@ -99,6 +100,7 @@ def train(cfg: TrainConfig, run_dir: Path) -> list[dict[str, Any]]:
     episode_collisions = torch.zeros(n, device=device)
     finished = torch.zeros(3, device=device)  # episodes, return sum, collision sum
     obs = envs.reset(seed=cfg.seed * 1_000_003 + step).to(device)
+    recorder = _TrainingRecorder(envs, run_dir, cfg.record_train_episodes, step)
     bar = tqdm(total=cfg.total_steps, initial=step, unit="step", disable=None, desc=cfg.method)
     bar.postfix_values = {}
     try:
@@ -118,6 +120,7 @@ def train(cfg: TrainConfig, run_dir: Path) -> list[dict[str, Any]]:
                 )
                 reward = res.reward.to(device)
                 buffer.add(obs, action, reward, res.final_obs.to(device), terminal, store)
+                recorder.log(step, res, action, boundary)
                 episode_return += reward
                 episode_collisions += info["collision"].float()
                 finished += torch.stack(
@@ -139,12 +142,38 @@ def train(cfg: TrainConfig, run_dir: Path) -> list[dict[str, Any]]:
                     cfg, run_dir, step, envs.obs_dim, n, agent, buffer, builder, rng, eval_rows
                 )
                 obs = envs.reset(seed=cfg.seed * 1_000_003 + step).to(device)
+                recorder = _TrainingRecorder(envs, run_dir, cfg.record_train_episodes, step)
     finally:
         bar.close()
         writer.close()
         evaluator.close()
         envs.close()
     return eval_rows
+
+
+class _TrainingRecorder:
+    """Records the first ``episodes`` training episodes of env 0 after a checkpoint boundary
+    (these show the multi-collision episodes a budget K > 1 allows)."""
+
+    def __init__(self, envs, run_dir: Path, episodes: int, step: int):
+        self.env = envs.recordable_env() if episodes else None
+        self.dir = run_dir / "recordings" / "train"
+        self.left = episodes
+        self.current = self._start(step)
+
+    def _start(self, step: int) -> SubEnvRecorder | None:
+        if not self.left:
+            return None
+        self.left -= 1
+        return SubEnvRecorder(self.env, self.dir / f"step{step:07d}.rrd", f"train/step{step:07d}")
+
+    def log(self, step: int, res, action: torch.Tensor, boundary: bool) -> None:
+        if self.current is None:
+            return
+        self.current.log(res.final_obs, action, res.reward, res.terminated, res.truncated, res.info)
+        if res.done[0] or boundary:
+            self.current.close()
+            self.current = None if boundary else self._start(step)
 
 
 def _log_training(writer, step, losses, finished, bar) -> None:

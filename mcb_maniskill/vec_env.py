@@ -27,8 +27,10 @@ INFO_KEYS = (
     "local_termination",
     "budget_exhausted",
     "heading",
+    "pose",
 )
-"""Per-step info keys that :class:`StepResult` carries (see DESIGN.md, env contract)."""
+"""Per-step info keys that :class:`StepResult` carries (DESIGN.md env contract, plus the
+planar pose ``[N, 3]`` after the step, for recordings)."""
 
 
 @dataclass
@@ -84,6 +86,13 @@ class VecEnv:
     def close(self) -> None:
         """Release the simulator and workers."""
 
+    def recordable_env(self) -> gym.Env:
+        """The in-process env whose sub-env 0 recordings read (layout, goal)."""
+        raise ValueError(
+            f"{type(self).__name__} with {self.num_envs} worker processes cannot record "
+            "training episodes; use num_envs=1 on the CPU or the GPU backend"
+        )
+
 
 class GpuVecEnv(VecEnv):
     """Many envs in one GPU simulation, partially auto-reset by ManiSkill's wrapper."""
@@ -100,6 +109,9 @@ class GpuVecEnv(VecEnv):
 
     def reset(self, seed: int | None = None) -> torch.Tensor:
         return self._env.reset(seed=seed)[0]
+
+    def recordable_env(self) -> gym.Env:
+        return self._env
 
     def step(self, action: torch.Tensor) -> StepResult:
         obs, reward, terminated, truncated, info = self._env.step(action)
@@ -178,6 +190,11 @@ class CpuVecEnv(VecEnv):
             for conn in self._conns:
                 self._receive(conn)
         self.obs_dim = int(self.reset(seed=None).shape[1])
+
+    def recordable_env(self) -> gym.Env:
+        if self._local is None:
+            return super().recordable_env()
+        return self._local.env
 
     @staticmethod
     def _receive(conn):

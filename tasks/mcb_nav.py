@@ -96,10 +96,10 @@ class MCBNavEnv(BaseEnv):
       40 s, enough for a 5 m detour at the 0.5 m/s top speed, and the step is cheap;
     - 36 beams over 360 degrees, 4 m range: the arena diagonal is 7 m, so far walls read
       as "free", the agent must use the goal signal, as in mapless navigation;
-    - five or more obstacles plus a narrow passage 0.5 m wide (the robot is 0.36 m) and a
+    - nine or more obstacles plus a narrow passage 0.5 m wide (the robot is 0.36 m) and a
       wide one: random early policies collide often, especially in the narrow passage;
-    - goal radius 0.3 m, minimum start-goal distance 2 m: goals are never trivially
-      close, yet reachable in well under 200 steps (about 30 steps at top speed);
+    - goal radius 0.3 m, minimum start-goal distance 2.5 m: goals are never trivially
+      close (at least 25 steps at top speed), yet reachable in well under 200 steps;
     - progress scale 5: crossing 2 m earns +10 of shaping, on the same scale as the
       terminal rewards, which lets SAC learn within about 50,000 steps;
     - collision = net contact force on the base link above 1 N (the base floats, so any
@@ -114,7 +114,7 @@ class MCBNavEnv(BaseEnv):
     LAYOUT_FAMILY = "train"
     ARENA_HALF_SIZE = 2.5
     GOAL_RADIUS = 0.3
-    MIN_START_GOAL_DISTANCE = 2.0
+    MIN_START_GOAL_DISTANCE = 2.5
     SPAWN_MARGIN = 0.12
     MAX_SPAWN_POINTS = 1024
     SUCCESS_REWARD = 10.0
@@ -278,11 +278,13 @@ class MCBNavEnv(BaseEnv):
     def evaluate(self) -> dict[str, Any]:
         pose = self.agent.pose2d
         events = {k: v.clone() for k, v in self._events.items()}
+        heading = wrap_angle(pose[:, 2])
         return dict(
             **events,
             fail=events["budget_exhausted"],
             collision_count=self.collision_count.clone(),
-            heading=wrap_angle(pose[:, 2]),
+            heading=heading,
+            pose=torch.cat([pose[:, :2], heading[:, None]], dim=1),
         )
 
     def lidar(self) -> torch.Tensor:

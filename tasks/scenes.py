@@ -25,6 +25,10 @@ from .geometry import (
 
 NARROW_GAP = 0.5
 """Width of the narrow passage in metres (the TurtleBot2 disk is 0.36 m wide)."""
+TRAIN_OBSTACLES = 9
+UNSEEN_OBSTACLES = 12
+"""Scattered obstacles per layout besides the narrow passage; bounding circles keep at
+least 0.4 m apart, so most gaps between obstacles are only slightly wider than the robot."""
 
 
 def _random_blob(rng: np.random.Generator, radius: float) -> np.ndarray:
@@ -122,7 +126,7 @@ def _rotate_layout(layout: Layout, quarter_turns: int) -> None:
 
 
 def training_layout(rng: np.random.Generator, half_size: float = 2.5) -> Layout:
-    """Divider wall with a narrow and a wide opening, plus five scattered obstacles."""
+    """Divider wall with a narrow and a wide opening, plus scattered obstacles."""
     layout = Layout(half_size)
     x = rng.uniform(-0.6, 0.6)
     wide = rng.uniform(0.9, 1.2)
@@ -145,13 +149,13 @@ def training_layout(rng: np.random.Generator, half_size: float = 2.5) -> Layout:
     layout.obstacles.append(Obstacle(pieces, kind="divider"))
     keep_out = [(x, y, 0.05) for y in np.linspace(lo, hi, 21)]
     keep_out += [(x, narrow_c, 0.6), (x, wide_c, 0.5)]
-    _scatter(rng, layout, TRAIN_SHAPES, 5, keep_out, spacing=0.5)
+    _scatter(rng, layout, TRAIN_SHAPES, TRAIN_OBSTACLES, keep_out, spacing=0.42)
     _rotate_layout(layout, int(rng.integers(4)))
     return layout
 
 
 def unseen_layout(rng: np.random.Generator, half_size: float = 2.5) -> Layout:
-    """A short narrow corridor between two walls, plus eight denser, other shapes."""
+    """A short narrow corridor between two walls, plus denser scattered other shapes."""
     layout = Layout(half_size)
     cx, cy = rng.uniform(-1.0, 1.0, 2)
     length, yaw = rng.uniform(0.8, 1.2), rng.uniform(-np.pi, np.pi)
@@ -161,7 +165,7 @@ def unseen_layout(rng: np.random.Generator, half_size: float = 2.5) -> Layout:
         Obstacle([transform_polygon(w, cx, cy, yaw) for w in walls], kind="corridor")
     )
     keep_out = [(cx, cy, length / 2 + 0.2)]
-    _scatter(rng, layout, UNSEEN_SHAPES, 8, keep_out, spacing=0.45)
+    _scatter(rng, layout, UNSEEN_SHAPES, UNSEEN_OBSTACLES, keep_out, spacing=0.4)
     return layout
 
 
