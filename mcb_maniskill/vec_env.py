@@ -50,15 +50,20 @@ class StepResult:
         return self.terminated | self.truncated
 
 
-def make_single_env(
-    env_id: str, sim_backend: str = "physx_cpu", num_envs: int = 1, **env_kwargs
-) -> gym.Env:
-    """``gym.make`` of a navigation task with state observations and no rendering."""
+def check_env_id(env_id: str) -> None:
+    """Raise a clear error for an env id that the task package does not register."""
     import tasks  # noqa: F401  (registers the env ids)
 
     if env_id not in gym.registry:
         known = sorted(k for k in gym.registry if k.startswith("MCBNav"))
         raise ValueError(f"unknown env id {env_id!r}; known: {known}")
+
+
+def make_single_env(
+    env_id: str, sim_backend: str = "physx_cpu", num_envs: int = 1, **env_kwargs
+) -> gym.Env:
+    """``gym.make`` of a navigation task with state observations and no rendering."""
+    check_env_id(env_id)
     return gym.make(
         env_id,
         num_envs=num_envs,
@@ -151,7 +156,7 @@ def _worker(conn, env_id: str, sim_backend: str, env_kwargs: dict) -> None:
         env = _AutoResetEnv(env_id, sim_backend, env_kwargs)
         conn.send(("ok", None))
     except Exception as err:  # report construction errors to the parent
-        conn.send(("error", repr(err)))
+        conn.send(("error", err))
         return
     while True:
         cmd, arg = conn.recv()
@@ -161,7 +166,7 @@ def _worker(conn, env_id: str, sim_backend: str, env_kwargs: dict) -> None:
         try:
             conn.send(("ok", getattr(env, cmd)(arg)))
         except Exception as err:
-            conn.send(("error", repr(err)))
+            conn.send(("error", err))
 
 
 class CpuVecEnv(VecEnv):
@@ -187,8 +192,12 @@ class CpuVecEnv(VecEnv):
                 proc.start()
                 self._conns.append(parent)
                 self._procs.append(proc)
-            for conn in self._conns:
-                self._receive(conn)
+            try:
+                for conn in self._conns:
+                    self._receive(conn)
+            except Exception:
+                self.close()
+                raise
         self.obs_dim = int(self.reset(seed=None).shape[1])
 
     def recordable_env(self) -> gym.Env:
@@ -200,7 +209,7 @@ class CpuVecEnv(VecEnv):
     def _receive(conn):
         status, payload = conn.recv()
         if status == "error":
-            raise RuntimeError(f"CPU env worker failed: {payload}")
+            raise payload
         return payload
 
     def _call(self, cmd: str, args: list) -> list:
@@ -230,9 +239,9 @@ class CpuVecEnv(VecEnv):
     def close(self) -> None:
         if self._local is not None:
             self._local.env.close()
-        for conn in self._conns:
-            conn.send(("close", None))
-        for proc in self._procs:
+        for conn, proc in zip(self._conns, self._procs, strict=True):
+            if proc.is_alive():
+                conn.send(("close", None))
             proc.join(timeout=10)
 
 
@@ -243,6 +252,7 @@ def make_vec_env(
     go to the task (``collision_budget``, ``layout_seed``, ...)."""
     if num_envs < 1:
         raise ValueError(f"num_envs must be >= 1, got {num_envs}")
+    check_env_id(env_id)
     if sim_backend in ("physx_cuda", "gpu", "cuda"):
         return GpuVecEnv(env_id, num_envs, "physx_cuda", **env_kwargs)
     if sim_backend in ("physx_cpu", "cpu"):

@@ -69,13 +69,11 @@ def test_make_vec_env_bad_arguments():
         make_vec_env("MCBNav-v0", 1, sim_backend="mujoco")
 
 
-@pytest.mark.xfail(
-    reason="bug: with num_envs > 1 on CPU the env id is only checked inside the worker "
-    "processes, and CpuVecEnv re-raises their ValueError as RuntimeError"
-)
-def test_make_vec_env_unknown_env_id_with_workers():
-    with deadline(60), pytest.raises(ValueError, match="unknown env id"):
-        make_vec_env("Nope-v0", 2)
+def test_make_vec_env_with_workers_raises_the_workers_own_errors():
+    with deadline(5), pytest.raises(ValueError, match="unknown env id"):
+        make_vec_env("Nope-v0", 2)  # checked in the parent, before any worker starts
+    with deadline(60), pytest.raises(ValueError, match="collision_budget"):
+        make_vec_env("MCBNav-v0", 2, collision_budget=0)  # raised inside the workers
 
 
 @pytest.mark.parametrize(
