@@ -5,6 +5,9 @@ from __future__ import annotations
 import csv
 import json
 import math
+import subprocess
+import sys
+from pathlib import Path
 
 import pytest
 import torch
@@ -124,3 +127,21 @@ def test_resume_errors(tmp_path, full_run):
     (tmp_path / "corrupt.pt").write_bytes(b"not a checkpoint")
     with pytest.raises(ValueError, match="not a valid"):
         load_policy(tmp_path / "corrupt.pt")
+
+
+def test_consecutive_sweep_runs_in_one_process_match_a_run_alone(full_run, tmp_path):
+    """Hydra's joblib launcher reuses processes: two runs in a row must not see each other."""
+    cmd = [
+        sys.executable,
+        str(Path(__file__).parents[1] / "scripts" / "train.py"),
+        "-m",
+        "hydra/launcher=local",
+        "hydra.launcher.n_jobs=1",
+        f"hydra.sweep.dir={tmp_path}",
+        "hydra.sweep.subdir=${hydra.job.num}",
+        *[o for o in SHORT if not o.startswith("seed=")],
+        "seed=7,7",
+    ]
+    subprocess.run(cmd, check=True, capture_output=True, cwd=tmp_path, timeout=600)
+    assert read_eval(tmp_path / "0") == read_eval(full_run)
+    assert read_eval(tmp_path / "1") == read_eval(full_run)

@@ -10,6 +10,6 @@ hydra:
     dir: runs/${env_id}/${method}/seed${seed}
   sweep:
     dir: multirun/${now:%Y-%m-%d_%H-%M-%S}
-    subdir: ${method}_K${collision_budget}_tau${pf_tau_deg}_seed${seed}
+    subdir: ${hydra.job.override_dirname}
   job:
     chdir: false

@@ -1,0 +1,7 @@
+# Local parallel sweeps: Hydra's joblib launcher with one job per core. Each job resets
+# every global (seeds, threads) at its start, so reused worker processes give the same
+# results as fresh ones (tests/test_sweep.py checks it).
+defaults:
+  - joblib
+
+n_jobs: -1
