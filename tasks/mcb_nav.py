@@ -80,7 +80,7 @@ class MCBNavEnv(BaseEnv):
     counts as a collision.
 
     **Randomizations:**
-    - layouts (arena 5 m x 5 m, obstacle family of the env id) are generated per
+    - layouts (arena 7 m x 7 m, obstacle family of the env id) are generated per
       parallel env from ``(layout_seed, layout_offset + env index)`` and persist across
       resets: the same seed gives the same layout, different envs different layouts;
     - on every global reset: a start position and goal on the collision-free reachable
@@ -93,15 +93,19 @@ class MCBNavEnv(BaseEnv):
 
     **Defaults and why:**
     - control at 5 Hz (0.2 s, at most 0.1 m per step), physics at 20 Hz: 200 steps are
-      40 s, enough for a 5 m detour at the 0.5 m/s top speed, and the step is cheap;
-    - 36 beams over 360 degrees, 4 m range: the arena diagonal is 7 m, so far walls read
-      as "free", the agent must use the goal signal, as in mapless navigation;
-    - nine or more obstacles plus a narrow passage 0.5 m wide (the robot is 0.36 m) and a
-      wide one: random early policies collide often, especially in the narrow passage;
-    - goal radius 0.3 m, minimum start-goal distance 2.5 m: goals are never trivially
-      close (at least 25 steps at top speed), yet reachable in well under 200 steps;
+      40 s, room for a detour across the 7 m x 7 m arena at the 0.5 m/s top speed, and
+      the step is cheap;
+    - 36 beams over 360 degrees, 4 m range: far walls of the arena (diagonal 9.9 m) read
+      as "free", so the agent must use the goal signal, as in mapless navigation;
+    - a divider with a narrow (0.5 m; the robot is 0.36 m) and a wide opening, plus 18
+      scattered obstacles whose bounding circles keep only 0.42 m apart: random early
+      policies collide often, in the narrow passage and between obstacles; SAC still
+      reaches about 70 % success within 10,000 steps and improves until 50,000;
+    - goal radius 0.3 m, minimum start-goal distance 3.5 m: goals are never close (at
+      least 35 steps at top speed), many tasks cross the divider, and all are reachable
+      (start and goal lie in one connected free region) well within 200 steps;
     - progress scale 5: crossing 2 m earns +10 of shaping, on the same scale as the
-      terminal rewards, which lets SAC learn within about 50,000 steps;
+      terminal rewards;
     - collision = net contact force on the base link above 1 N (the base floats, so any
       contact is an obstacle or a wall), or a geometric overlap of the footprint with the
       layout's edges deeper than 5 mm (a backstop for the GPU contact query).
@@ -112,9 +116,9 @@ class MCBNavEnv(BaseEnv):
     agent: MobileBase
 
     LAYOUT_FAMILY = "train"
-    ARENA_HALF_SIZE = 2.5
+    ARENA_HALF_SIZE = 3.5
     GOAL_RADIUS = 0.3
-    MIN_START_GOAL_DISTANCE = 2.5
+    MIN_START_GOAL_DISTANCE = 3.5
     SPAWN_MARGIN = 0.12
     MAX_SPAWN_POINTS = 1024
     SUCCESS_REWARD = 10.0

@@ -25,8 +25,8 @@ from .geometry import (
 
 NARROW_GAP = 0.5
 """Width of the narrow passage in metres (the TurtleBot2 disk is 0.36 m wide)."""
-TRAIN_OBSTACLES = 9
-UNSEEN_OBSTACLES = 12
+TRAIN_OBSTACLES = 18
+UNSEEN_OBSTACLES = 24
 """Scattered obstacles per layout besides the narrow passage; bounding circles keep at
 least 0.4 m apart, so most gaps between obstacles are only slightly wider than the robot."""
 
