@@ -76,6 +76,33 @@ def test_run_directory_has_every_artefact(full_run):
     assert action.shape == (1, 2) and torch.isfinite(action).all()
 
 
+def test_timeouts_bootstrap_from_the_true_final_observation(tmp_path, monkeypatch):
+    """With 20-step episodes and a budget that never runs out, most episodes end by
+    timeout; every non-terminal stored transition must still move the robot by at most
+    one step (0.1 m) relative to its goal: a reset observation would jump to a new task."""
+    import mcb_maniskill.vec_env as vec_env
+
+    make = vec_env.make_single_env
+    monkeypatch.setattr(
+        vec_env, "make_single_env", lambda *a, **kw: make(*a, max_episode_steps=20, **kw)
+    )
+    cfg = compose_cfg(
+        "method=custom",
+        "collision_budget=50",
+        "pf_tau_deg=null",
+        "total_steps=300",
+        "learning_starts=300",
+        "eval_env_ids=[MCBNav-v0]",
+        "eval_episodes=1",
+    )
+    train(cfg, tmp_path)
+    buffer = torch.load(tmp_path / CHECKPOINT, weights_only=False)["buffer"]
+    free = buffer["terminal"] == 0
+    d, d_next = buffer["obs"][free, -4], buffer["next_obs"][free, -4]
+    assert free.sum() > 200
+    assert (d_next - d).abs().max() <= 0.1 + 1e-3
+
+
 def test_same_seed_gives_same_eval_csv(full_run, tmp_path):
     train(compose_cfg(), tmp_path)
     assert read_eval(tmp_path) == read_eval(full_run)
