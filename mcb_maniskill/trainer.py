@@ -102,7 +102,7 @@ def train(cfg: TrainConfig, run_dir: Path) -> list[dict[str, Any]]:
     obs = envs.reset(seed=cfg.seed * 1_000_003 + step).to(device)
     recorder = _TrainingRecorder(envs, run_dir, cfg.record_train_episodes, step)
     bar = tqdm(total=cfg.total_steps, initial=step, unit="step", disable=None, desc=cfg.method)
-    bar.postfix_values = {}
+    postfix: dict[str, str] = {}  # progress-bar fields: last SR, collisions per episode
     try:
         while step < cfg.total_steps:
             for _ in range(cfg.steps_per_epoch):
@@ -135,9 +135,11 @@ def train(cfg: TrainConfig, run_dir: Path) -> list[dict[str, Any]]:
                     losses = agent.update(buffer.sample(cfg.sac.batch_size, rng))
             bar.update(n * cfg.steps_per_epoch)
             if step % cfg.log_every < n * cfg.steps_per_epoch:
-                _log_training(writer, step, losses, finished, bar)
+                _log_training(writer, step, losses, finished, bar, postfix)
             if step % cfg.eval_every == 0:
-                eval_rows += _evaluate(cfg, evaluator, agent, device, step, run_dir, writer, bar)
+                eval_rows += _evaluate(
+                    cfg, evaluator, agent, device, step, run_dir, writer, bar, postfix
+                )
                 _write_outputs(
                     cfg, run_dir, step, envs.obs_dim, n, agent, buffer, builder, rng, eval_rows
                 )
@@ -176,19 +178,21 @@ class _TrainingRecorder:
             self.current = None if boundary else self._start(step)
 
 
-def _log_training(writer, step, losses, finished, bar) -> None:
+def _log_training(writer, step, losses, finished, bar, postfix) -> None:
     for key, value in losses.items():
         writer.add_scalar(f"train/{key}", float(value), step)
     episodes, return_sum, collision_sum = finished.tolist()
     if episodes:
         writer.add_scalar("episode/return", return_sum / episodes, step)
         writer.add_scalar("episode/collisions", collision_sum / episodes, step)
-        bar.postfix_values["collisions/ep"] = f"{collision_sum / episodes:.2f}"
-        bar.set_postfix(bar.postfix_values, refresh=False)
+        postfix["collisions/ep"] = f"{collision_sum / episodes:.2f}"
+        bar.set_postfix(postfix, refresh=False)
     finished.zero_()
 
 
-def _evaluate(cfg, evaluator, agent, device, step, run_dir, writer, bar) -> list[dict[str, Any]]:
+def _evaluate(
+    cfg, evaluator, agent, device, step, run_dir, writer, bar, postfix
+) -> list[dict[str, Any]]:
     record_dir = run_dir / "recordings" / f"step{step:07d}" if cfg.record_eval_episodes else None
     results = evaluator.evaluate(
         lambda o: agent.act(o, deterministic=True), device, record_dir, cfg.record_eval_episodes
@@ -199,8 +203,8 @@ def _evaluate(cfg, evaluator, agent, device, step, run_dir, writer, bar) -> list
         for key, value in metrics.as_dict().items():
             writer.add_scalar(f"eval/{env_id}/{key}", value, step)
     train_sr = results.get(cfg.env_id, next(iter(results.values()))).sr
-    bar.postfix_values["sr"] = f"{train_sr:.2f}"
-    bar.set_postfix(bar.postfix_values, refresh=False)
+    postfix["sr"] = f"{train_sr:.2f}"
+    bar.set_postfix(postfix, refresh=False)
     log.info("step %d: %s", step, {k: asdict(v) for k, v in results.items()})
     return rows
 
