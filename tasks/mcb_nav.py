@@ -241,7 +241,6 @@ class MCBNavEnv(BaseEnv):
     def _initialize_episode(self, env_idx: torch.Tensor, options: dict):
         b = len(env_idx)
         start = torch.multinomial(self.spawn_has_partner[env_idx].float(), 1).squeeze(1)
-        rows = torch.arange(b, device=self.device)
         start_xy = self.spawn_xy[env_idx, start]
         far = (self.spawn_xy[env_idx] - start_xy[:, None]).norm(
             dim=-1
@@ -252,7 +251,7 @@ class MCBNavEnv(BaseEnv):
         self.agent.robot.set_qpos(torch.cat([start_xy, yaw[:, None]], dim=1))
         self.agent.robot.set_qvel(torch.zeros(b, 3, device=self.device))
         self.collision_count[env_idx] = 0
-        self.goal_distance[env_idx] = (self.goal[env_idx] - start_xy[rows]).norm(dim=-1)
+        self.goal_distance[env_idx] = (self.goal[env_idx] - start_xy).norm(dim=-1)
         for value in self._events.values():
             value[env_idx] = 0
 
@@ -261,10 +260,14 @@ class MCBNavEnv(BaseEnv):
         pose = self.agent.pose2d
         return self.agent.footprint.gap(pose[:, :2], pose[:, 2], self.segments, self.segment_valid)
 
-    def _after_control_step(self):
-        """Per-step events; only ``step()`` gets here, so resets never count collisions."""
-        if self.gpu_sim_enabled:
-            self.scene._gpu_fetch_all()
+    def _step_action(self, action):
+        """Simulate one control step, then compute its events (after ManiSkill has fetched
+        the GPU state). Only ``step()`` gets here, so resets never count collisions."""
+        action = super()._step_action(action)
+        self._update_events()
+        return action
+
+    def _update_events(self) -> None:
         collision = (self.agent.contact_force() > self.CONTACT_FORCE_THRESHOLD) | (
             self.footprint_gap() < -self.PENETRATION_TOLERANCE
         )
