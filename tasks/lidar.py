@@ -23,6 +23,8 @@ import torch
 TWO_PI = 2 * math.pi
 ANGLE_MARGIN = 1e-3
 """Radians added on both sides of a segment's arc, far above float32 angle rounding."""
+ENDPOINT_TOLERANCE = 1e-3
+"""Metres; closer to an endpoint, float32 rounding of the arc could exceed the margin."""
 DENSE_MAX_PAIRS = 2**16
 """Up to this many ray-segment pairs the dense order is faster on the CPU."""
 
@@ -63,8 +65,13 @@ def _cast_rays_candidates(origins, angles, segments, valid, max_range) -> torch.
     a_w, a_q = torch.atan2(w[..., 1], w[..., 0]), torch.atan2(q[..., 1], q[..., 0])
     span = torch.remainder(a_q - a_w + math.pi, TWO_PI) - math.pi
     start = torch.remainder(torch.where(span >= 0, a_w, a_q) - ANGLE_MARGIN, TWO_PI)
-    near_line = span.abs() >= math.pi - ANGLE_MARGIN  # origin (nearly) on the segment: all
-    width = torch.where(near_line, TWO_PI, span.abs() + 2 * ANGLE_MARGIN)
+    # all directions when the origin is (nearly) on the segment or at an endpoint, where
+    # the arc is ill-conditioned
+    endpoint = (
+        torch.minimum(w[..., 0].hypot(w[..., 1]), q[..., 0].hypot(q[..., 1])) < ENDPOINT_TOLERANCE
+    )
+    all_round = (span.abs() >= math.pi - ANGLE_MARGIN) | endpoint
+    width = torch.where(all_round, TWO_PI, span.abs() + 2 * ANGLE_MARGIN)
     # beams sorted by direction, the list repeated once shifted by 2 pi for arcs that wrap
     sorted_angles, order = torch.sort(torch.remainder(angles, TWO_PI), dim=1)
     circle = torch.cat([sorted_angles, sorted_angles + TWO_PI], dim=1)
@@ -72,15 +79,17 @@ def _cast_rays_candidates(origins, angles, segments, valid, max_range) -> torch.
     count = (torch.searchsorted(circle, start + width, right=True) - first).clamp(max=b)
     count = torch.where(valid, count, 0).reshape(-1)
     # one row per candidate pair: its segment (flat env * S + s) and its ray (env * B + beam)
+    # (index_select: the fastest 1-D gather on the CPU)
     pair = torch.repeat_interleave(torch.arange(n * s, device=device), count)
-    rank = torch.arange(len(pair), device=device) - (count.cumsum(0) - count)[pair]
+    rank = torch.arange(len(pair), device=device) - (count.cumsum(0) - count).index_select(0, pair)
     env = pair // s
-    sorted_beam = (first.reshape(-1)[pair] + rank) % b
-    ray = env * b + order.reshape(-1)[env * b + sorted_beam]
-    d = torch.stack([torch.cos(angles), torch.sin(angles)], dim=-1).reshape(-1, 2)[ray]
-    seg = segments.reshape(-1, 4)[pair]
+    sorted_beam = (first.reshape(-1).index_select(0, pair) + rank) % b
+    ray = env * b + order.reshape(-1).index_select(0, env * b + sorted_beam)
+    d = torch.stack([torch.cos(angles), torch.sin(angles)], dim=-1).reshape(-1, 2)
+    seg = segments.reshape(-1, 4).index_select(0, pair)
     p = seg[:, :2]
-    t = _hit_distance(d, p, seg[:, 2:] - p, p - origins[env], max_range)
+    w = p - origins.index_select(0, env)
+    t = _hit_distance(d.index_select(0, ray), p, seg[:, 2:] - p, w, max_range)
     ranges = torch.full((n * b,), max_range, device=device, dtype=t.dtype)
     return ranges.scatter_reduce_(0, ray, t, "amin").reshape(n, b)
 
