@@ -57,6 +57,11 @@ def train(cfg: TrainConfig, run_dir: Path) -> list[dict[str, Any]]:
     ckpt_path = run_dir / CHECKPOINT
     if cfg.resume and not ckpt_path.is_file():
         raise FileNotFoundError(f"resume=true but no checkpoint at {ckpt_path}")
+    if not cfg.resume and ckpt_path.is_file():
+        raise FileExistsError(
+            f"{run_dir} already holds a run; pass resume=true to continue it, or choose "
+            "another directory with hydra.run.dir=..."
+        )
     (run_dir / "config.yaml").write_text(OmegaConf.to_yaml(OmegaConf.structured(cfg)))
     torch.set_num_threads(cfg.torch_threads)
     torch.manual_seed(cfg.seed)

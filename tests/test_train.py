@@ -146,6 +146,8 @@ def test_bad_config_fails_before_training(override, message):
 def test_resume_errors(tmp_path, full_run):
     with pytest.raises(FileNotFoundError, match="no checkpoint"):
         train(compose_cfg("resume=true"), tmp_path)
+    with pytest.raises(FileExistsError, match="resume=true"):
+        train(compose_cfg(), full_run)  # never overwrite a finished run
     (tmp_path / CHECKPOINT).write_bytes((full_run / CHECKPOINT).read_bytes())
     with pytest.raises(ValueError, match="obs_dim"):
         train(compose_cfg("resume=true", "num_beams=24"), tmp_path)
