@@ -97,6 +97,8 @@ def train(cfg: TrainConfig, run_dir: Path) -> list[dict[str, Any]]:
         builder.load_state_dict(state["builder"])
         rng.set_state(state["rng"])
         torch.set_rng_state(state["torch_rng"])
+        if state["cuda_rng"] is not None:
+            torch.cuda.set_rng_state_all(state["cuda_rng"])
         step, eval_rows = state["step"], state["eval_rows"]
         log.info("resumed %s at step %d", run_dir, step)
 
@@ -230,6 +232,7 @@ def _write_outputs(cfg, run_dir, step, obs_dim, n, agent, buffer, builder, rng, 
         builder=builder.state_dict(),
         rng=rng.get_state(),
         torch_rng=torch.get_rng_state(),
+        cuda_rng=torch.cuda.get_rng_state_all() if torch.cuda.is_available() else None,
         eval_rows=eval_rows,
     )
     atomic_write(run_dir / CHECKPOINT, lambda p: torch.save(state, p))

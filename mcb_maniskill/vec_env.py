@@ -137,6 +137,8 @@ class _AutoResetEnv:
         self.env = make_single_env(env_id, sim_backend, 1, **env_kwargs)
 
     def reset(self, seed: int | None) -> np.ndarray:
+        """A seeded reset also seeds torch's RNG in this process, which the env's later
+        unseeded (auto) resets draw from, so they repeat in and out of worker processes."""
         if seed is not None:
             torch.manual_seed(seed)
         return self.env.reset(seed=seed)[0][0].numpy()
