@@ -595,6 +595,26 @@ def plot_k_ablation(runs: Sequence[Run], path: Path) -> bool:
 # --- report ---------------------------------------------------------------------------
 
 
+def sr_curves_table(runs: Sequence[Run], env_id: str) -> Table:
+    """SR of every run at every evaluation step in ``env_id``: one row per run."""
+    with_env = sorted((r for r in runs if env_id in r.curves), key=lambda r: (r.method, r.seed))
+    steps = sorted({int(s) for r in with_env for s in r.curves[env_id].steps})
+    cols = (
+        Column("method", "Method"),
+        Column("seed", "Seed"),
+        *(Column(f"sr_{step}", f"{step:,}", 2) for step in steps),
+    )
+    cells: list[tuple[Cell, ...]] = []
+    for run in with_env:
+        curve = run.curves[env_id]
+        by_step = dict(zip(curve.steps.astype(int).tolist(), curve.metrics["sr"], strict=True))
+        cells.append(
+            (run.method, run.seed, *(float(by_step.get(step, math.nan)) for step in steps))
+        )
+    name = f"sr_curves_{env_id}"
+    return Table(name, f"SR per run against training steps in {env_id}", cols, cells)
+
+
 def write_report(runs: Sequence[Run], out_dir: Path, source: Path | None = None) -> Path:
     """Write every table (``.md`` + ``.csv``), the PNG figures and ``report.md``."""
     out_dir.mkdir(parents=True, exist_ok=True)
@@ -605,6 +625,7 @@ def write_report(runs: Sequence[Run], out_dir: Path, source: Path | None = None)
         steps_to_threshold_table(thresholds),
         sr_range_table(sr_range_over_k(runs)),
         replay_table(replay_summary(runs)),
+        *(sr_curves_table(runs, env_id) for env_id in env_ids(runs)),
     ]
     figures: list[tuple[str, str, Callable[[Path], bool]]] = [
         (

@@ -297,3 +297,12 @@ def test_cli_errors_without_runs(tmp_path, make_dir, message):
     assert proc.returncode == 2
     assert message in proc.stderr
     assert not (sweep / "report").exists()
+
+
+def test_sr_curves_table_lists_every_run_and_step(tmp_path: Path):
+    write_run(tmp_path / "a", "scr", 0, 1, None, (0.1, 0.6, 0.7, 0.8, 0.9))
+    write_run(tmp_path / "b", "mcb_k2", 1, 2, None, (0.3, 0.9, 0.9, 0.9, 0.95))
+    table = report.sr_curves_table(report.load_runs(tmp_path), TRAIN)
+    assert [(row[0], row[1]) for row in table.rows] == [("MCB-K2", 1), ("SCR", 0)]
+    assert table.rows[0][2:] == (0.3, 0.9, 0.9, 0.9, 0.95)
+    assert len(table.columns) == 2 + len(STEPS)
