@@ -1,7 +1,10 @@
 """Cost of rerun recording on a rollout: strict evaluation episodes of one CPU env with and
 without recording every episode, interleaved in the same run; prints the time ratio.
 
-    python scripts/bench_recording.py --episodes 10 --repeats 3
+    python scripts/bench_recording.py --episodes 10 --repeats 3 [--checkpoint PATH]
+
+Without a checkpoint the policy is a fixed random linear map (short, colliding episodes:
+the per-episode cost of a recording dominates); with one, the trained policy's episodes.
 """
 
 import argparse
@@ -11,6 +14,7 @@ from pathlib import Path
 
 import torch
 
+from mcb_maniskill.checkpoint import load_policy
 from mcb_maniskill.evaluation import Evaluator
 
 
@@ -19,13 +23,20 @@ def main() -> None:
     parser.add_argument("--env-id", default="MCBNav-v0")
     parser.add_argument("--episodes", type=int, default=10)
     parser.add_argument("--repeats", type=int, default=3)
+    parser.add_argument("--checkpoint", type=Path, default=None)
     args = parser.parse_args()
 
-    torch.manual_seed(0)
-    weights = torch.randn(2, 40) * 0.1
+    if args.checkpoint is not None:
+        agent, _ = load_policy(args.checkpoint)
 
-    def policy(obs: torch.Tensor) -> torch.Tensor:  # a fixed, cheap, deterministic policy
-        return torch.tanh(obs @ weights.T)
+        def policy(obs: torch.Tensor) -> torch.Tensor:
+            return agent.act(obs, deterministic=True)
+    else:
+        torch.manual_seed(0)
+        weights = torch.randn(2, 40) * 0.1
+
+        def policy(obs: torch.Tensor) -> torch.Tensor:  # a fixed, cheap, deterministic policy
+            return torch.tanh(obs @ weights.T)
 
     evaluator = Evaluator([args.env_id], args.episodes, seed=0)
     times = {"plain": [], "recorded": []}
