@@ -1,5 +1,5 @@
 """Code-defined ManiSkill mobile-base agents; importing this package registers them."""
 
-from .mobile_base import DiskFootprint, MobileBase, TurtleBot2
+from .mobile_base import BoxFootprint, DiskFootprint, Footprint, MobileBase, RectBase, TurtleBot2
 
-__all__ = ["DiskFootprint", "MobileBase", "TurtleBot2"]
+__all__ = ["BoxFootprint", "DiskFootprint", "Footprint", "MobileBase", "RectBase", "TurtleBot2"]

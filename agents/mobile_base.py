@@ -7,17 +7,20 @@ base link is an obstacle or a wall) and gravity is off. A forward-velocity + yaw
 controller maps actions in ``[-1, 1]^2`` to ``v in [0, MAX_LINEAR]`` and
 ``w in [-MAX_ANGULAR, MAX_ANGULAR]``.
 
-A new robot is a subclass with its own ``uid`` and ``footprint``::
+A new robot is a subclass with its own ``uid`` and ``footprint`` (a
+:class:`DiskFootprint` or a :class:`BoxFootprint`), added to the task's
+``SUPPORTED_ROBOTS``::
 
     @register_agent()
-    class BigDisk(MobileBase):
-        uid = "big_disk"
-        footprint = DiskFootprint(radius=0.25)
+    class ScoutMiniLike(MobileBase):
+        uid = "scout_mini_like"
+        footprint = BoxFootprint(length=0.61, width=0.58)
 """
 
 from __future__ import annotations
 
 from dataclasses import dataclass
+from typing import Protocol
 
 import numpy as np
 import sapien
@@ -43,6 +46,35 @@ def segment_distance(
     return torch.where(valid, dist, torch.full_like(dist, float("inf"))).amin(dim=-1)
 
 
+class Footprint(Protocol):
+    """What the task and the recorder need from a base's footprint."""
+
+    height: float
+
+    @property
+    def bounding_radius(self) -> float:
+        """Radius of the smallest disk around the footprint (spawning keeps it free)."""
+        ...
+
+    def add_shapes(self, link: sapien.ActorBuilder, z: float, can_render: bool) -> None:
+        """Add the collision (and, if ``can_render``, visual) shapes with the bottom at ``z``."""
+        ...
+
+    def gap(
+        self, xy: torch.Tensor, yaw: torch.Tensor, segments: torch.Tensor, valid: torch.Tensor
+    ) -> torch.Tensor:
+        """Signed distance ``[N]`` from the footprint at ``(xy, yaw)`` to the nearest valid
+        segment (``segments`` [N, S, 4]); negative when they overlap."""
+        ...
+
+    def outline(self) -> np.ndarray:
+        """Closed ``[P, 2]`` outline in the body frame (x forward), for drawing."""
+        ...
+
+
+_BASE_COLOR = [0.2, 0.3, 0.8, 1.0]
+
+
 @dataclass(frozen=True)
 class DiskFootprint:
     """A disk footprint of ``radius`` and ``height`` metres."""
@@ -62,7 +94,7 @@ class DiskFootprint:
                 pose,
                 radius=self.radius,
                 half_length=self.height / 2,
-                material=sapien.render.RenderMaterial(base_color=[0.2, 0.3, 0.8, 1.0]),
+                material=sapien.render.RenderMaterial(base_color=_BASE_COLOR),
             )
 
     def gap(
@@ -72,11 +104,77 @@ class DiskFootprint:
         del yaw  # a disk is rotation invariant
         return segment_distance(xy, segments, valid) - self.radius
 
+    def outline(self) -> np.ndarray:
+        a = np.linspace(0.0, 2 * np.pi, 33)
+        return self.radius * np.column_stack([np.cos(a), np.sin(a)])
+
+
+@dataclass(frozen=True)
+class BoxFootprint:
+    """A rectangular footprint, ``length`` along the heading (body x) and ``width`` across."""
+
+    length: float
+    width: float
+    height: float = 0.3
+
+    @property
+    def bounding_radius(self) -> float:
+        return float(np.hypot(self.length, self.width) / 2)
+
+    def add_shapes(self, link: sapien.ActorBuilder, z: float, can_render: bool) -> None:
+        pose = sapien.Pose(p=[0.0, 0.0, z + self.height / 2])
+        half = [self.length / 2, self.width / 2, self.height / 2]
+        link.add_box_collision(pose, half_size=half)
+        if can_render:
+            material = sapien.render.RenderMaterial(base_color=_BASE_COLOR)
+            link.add_box_visual(pose, half_size=half, material=material)
+
+    def gap(
+        self, xy: torch.Tensor, yaw: torch.Tensor, segments: torch.Tensor, valid: torch.Tensor
+    ) -> torch.Tensor:
+        """Signed distance ``[N]`` from the rectangle to the nearest obstacle edge, exact.
+
+        Along a segment the rectangle's signed distance field is convex; its minimum lies at
+        an end, at the point nearest a corner (outside), or where the piecewise-linear
+        inside field has a kink (on ``x = 0``, ``y = 0`` or ``|x| - hx = |y| - hy``). The
+        field is evaluated at those 12 candidate points per segment, in the body frame.
+        """
+        hx, hy = self.length / 2, self.width / 2
+        cos, sin = torch.cos(yaw)[:, None], torch.sin(yaw)[:, None]
+
+        def to_body(p: torch.Tensor) -> torch.Tensor:
+            d = p - xy[:, None, :]
+            x, y = d[..., 0], d[..., 1]
+            return torch.stack([cos * x + sin * y, cos * y - sin * x], dim=-1)
+
+        a, b = to_body(segments[..., :2]), to_body(segments[..., 2:])
+        ab = b - a
+        corners = a.new_tensor([[hx, hy], [hx, -hy], [-hx, hy], [-hx, -hy]])
+        t_corner = ((corners - a[..., None, :]) * ab[..., None, :]).sum(-1) / (
+            (ab * ab).sum(-1, keepdim=True).clamp(min=1e-12)
+        )
+        kinks = a.new_tensor([[1, 0], [0, 1], [1, -1], [1, -1], [1, 1], [1, 1]])
+        d = hx - hy
+        offsets = a.new_tensor([0.0, 0.0, d, -d, d, -d])
+        num = offsets - (a[..., None, :] * kinks).sum(-1)
+        den = (ab[..., None, :] * kinks).sum(-1)
+        t_kink = num / torch.where(den.abs() > 1e-12, den, torch.full_like(den, 1e-12))
+        ends = torch.stack([torch.zeros_like(ab[..., 0]), torch.ones_like(ab[..., 0])], -1)
+        t = torch.cat([ends, t_corner, t_kink], dim=-1).clamp(0.0, 1.0)
+        q = (a[..., None, :] + t[..., None] * ab[..., None, :]).abs() - a.new_tensor([hx, hy])
+        sdf = q.clamp(min=0).norm(dim=-1) + q.amax(dim=-1).clamp(max=0)
+        dist = sdf.amin(dim=-1)
+        return torch.where(valid, dist, torch.full_like(dist, float("inf"))).amin(dim=-1)
+
+    def outline(self) -> np.ndarray:
+        hx, hy = self.length / 2, self.width / 2
+        return np.array([[hx, hy], [-hx, hy], [-hx, -hy], [hx, -hy], [hx, hy]])
+
 
 class MobileBase(BaseAgent):
     """Base class of the code-defined planar bases; subclasses set ``uid`` and ``footprint``."""
 
-    footprint: DiskFootprint
+    footprint: Footprint
     MAX_LINEAR = 0.5
     MAX_ANGULAR = np.pi / 2
     BASE_CLEARANCE = 0.02
@@ -144,3 +242,11 @@ class TurtleBot2(MobileBase):
 
     uid = "turtlebot2"
     footprint = DiskFootprint(radius=0.18)
+
+
+@register_agent()
+class RectBase(MobileBase):
+    """A small rectangular base (0.40 m long, 0.30 m wide): the second footprint kind."""
+
+    uid = "rect_base"
+    footprint = BoxFootprint(length=0.40, width=0.30)

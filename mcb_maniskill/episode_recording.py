@@ -22,7 +22,7 @@ class SubEnvRecorder:
         self.recorder = EpisodeRecorder(
             path,
             [(o.polygons, o.height) for o in base.layouts[0].all_obstacles],
-            robot_radius=base.agent.footprint.bounding_radius,
+            robot_outline=base.agent.footprint.outline(),
             goal=base.goal[0].cpu().numpy(),
             goal_radius=base.GOAL_RADIUS,
             beam_angles=base.beam_angles.cpu().numpy(),

@@ -6,7 +6,7 @@ When not recording, simply create no recorder: nothing in this module runs.
 
 Usage::
 
-    rec = EpisodeRecorder(path, layout, robot_radius=0.18, goal=(2.0, 1.5), goal_radius=0.3,
+    rec = EpisodeRecorder(path, layout, robot_outline=outline, goal=(2.0, 1.5), goal_radius=0.3,
                           beam_angles=angles, max_range=3.5, episode_name="eval/ep007")
     for each env step:
         rec.log_step(t=..., sim_time=..., pose=(x, y, yaw), ranges=..., action=..., v=..., w=...,
@@ -29,7 +29,7 @@ Entities (z up, metres):
 
 - ``world/obstacles/NN``: one static Mesh3D per obstacle (its convex prisms merged);
 - ``world/goal``: static goal circle and centre;
-- ``world/robot``: Transform3D per step; ``world/robot/footprint``: static disk outline and
+- ``world/robot``: Transform3D per step; ``world/robot/footprint``: static outline and
   heading tick in the body frame;
 - ``world/trail``: static line of the whole path, ``world/trail/steps`` a static point per step,
   ``world/trail/collisions`` static points where collisions happened;
@@ -138,7 +138,8 @@ class EpisodeRecorder:
     Args:
         path: final ``.rrd`` file; missing parent directories are created.
         layout: obstacles and walls, each an :class:`ObstaclePrisms` or ``(polygons, height)``.
-        robot_radius: radius of the robot's disk footprint [m].
+        robot_outline: closed ``[P, 2]`` outline of the robot's footprint in its body frame
+            (x forward) [m], e.g. ``footprint.outline()`` of an :mod:`agents` base.
         goal: goal position ``(x, y)`` [m]; goal_radius: its success radius [m].
         beam_angles: LiDAR beam angles in the body frame [rad], shape ``[m]``.
         max_range: LiDAR max range [m]; ranges at or beyond it are drawn as rays without a hit.
@@ -155,7 +156,7 @@ class EpisodeRecorder:
         path: str | Path,
         layout: Sequence[ObstaclePrisms | tuple[Sequence[np.ndarray], float]],
         *,
-        robot_radius: float,
+        robot_outline: Any,
         goal: Any,
         goal_radius: float,
         beam_angles: Any,
@@ -174,7 +175,7 @@ class EpisodeRecorder:
             _obstacle_mesh(o if isinstance(o, ObstaclePrisms) else ObstaclePrisms(*o))
             for o in layout
         ]
-        self.robot_radius = float(robot_radius)
+        self.robot_outline = _numpy(robot_outline).reshape(-1, 2)
         self.goal = _numpy(goal).reshape(2)
         self.goal_radius = float(goal_radius)
         self.beam_angles = _numpy(beam_angles).reshape(-1)
@@ -283,12 +284,12 @@ class EpisodeRecorder:
             rr.Points3D([[gx, gy, 0.0]], colors=_GOAL_COLOR, radii=0.03),
             static=True,
         )
-        r, z = self.robot_radius, self.lidar_height
+        z = self.lidar_height
+        outline = np.column_stack([self.robot_outline, np.full(len(self.robot_outline), z)])
+        nose = self.robot_outline[:, 0].max()
         rec.log(
             "world/robot/footprint",
-            rr.LineStrips3D(
-                [_circle(0.0, 0.0, r, z), [[0.0, 0.0, z], [r, 0.0, z]]], colors=_ROBOT_COLOR
-            ),
+            rr.LineStrips3D([outline, [[0.0, 0.0, z], [nose, 0.0, z]]], colors=_ROBOT_COLOR),
             rr.Points3D([[0.0, 0.0, z]], colors=_ROBOT_COLOR, radii=0.02),
             static=True,
         )

@@ -111,7 +111,7 @@ class MCBNavEnv(BaseEnv):
       layout's edges deeper than 5 mm (a backstop for the GPU contact query).
     """
 
-    SUPPORTED_ROBOTS = ["turtlebot2"]
+    SUPPORTED_ROBOTS = ["turtlebot2", "rect_base"]
     SUPPORTED_REWARD_MODES = ["dense", "none"]
     agent: MobileBase
 

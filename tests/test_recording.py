@@ -11,6 +11,7 @@ import numpy as np
 import pytest
 from rerun.chunk import RrdReader
 
+from agents import DiskFootprint
 from mcb_maniskill.recording import EpisodeRecorder, ObstaclePrisms
 
 N_STEPS = 30
@@ -31,7 +32,7 @@ def _recorder(path: Path) -> EpisodeRecorder:
     return EpisodeRecorder(
         path,
         layout,
-        robot_radius=0.18,
+        robot_outline=DiskFootprint(0.18).outline(),
         goal=(2.0, -1.0),
         goal_radius=0.3,
         beam_angles=np.linspace(-np.pi, np.pi, N_BEAMS, endpoint=False),
@@ -196,7 +197,7 @@ def test_bad_input(tmp_path: Path):
         EpisodeRecorder(
             tmp_path / "x.rrd",
             [([SQUARE[:2]], 1.0)],
-            robot_radius=0.1,
+            robot_outline=DiskFootprint(0.1).outline(),
             goal=(0, 0),
             goal_radius=0.1,
             beam_angles=[0.0],
