@@ -125,17 +125,13 @@ def test_reevaluated_step_keeps_last_row(tmp_path):
     assert curve.first_step_reaching(0.5) == 5000
 
 
+METHOD_ORDER = ["SCR", "MCB-K2", "MCB-K2-PF3", "MCB-K3", "MCB-K5", "MCB-K5-PF3", "MCB-K10-PF0.5"]
+"""Methods in the report's order: by K, then unfiltered before filtered."""
+
+
 def test_load_runs_finds_nested_and_hydra_runs(runs):
     assert len(runs) == len(RUNS) + 1
-    assert {r.method for r in runs} == {
-        "SCR",
-        "MCB-K2",
-        "MCB-K2-PF3",
-        "MCB-K3",
-        "MCB-K5",
-        "MCB-K5-PF3",
-        "MCB-K10-PF0.5",
-    }
+    assert {r.method for r in runs} == set(METHOD_ORDER)
     hydra_run = next(r for r in runs if r.method == "MCB-K10-PF0.5")
     assert hydra_run.tau == 0.5 and hydra_run.budget == 10 and hydra_run.replay is None
     assert report.env_ids(runs) == [TRAIN, UNSEEN]
@@ -144,15 +140,7 @@ def test_load_runs_finds_nested_and_hydra_runs(runs):
 def test_final_metrics(runs):
     rows = by_key(report.final_metrics(runs), "method", "env_id")
     order = list(dict.fromkeys(r.method for r in report.final_metrics(runs)))
-    assert order == [
-        "SCR",
-        "MCB-K2",
-        "MCB-K2-PF3",
-        "MCB-K3",
-        "MCB-K5",
-        "MCB-K5-PF3",
-        "MCB-K10-PF0.5",
-    ]
+    assert order == METHOD_ORDER
     scr = rows["SCR", TRAIN].metrics
     assert scr["sr"].n == 3
     assert scr["sr"].mean == pytest.approx(0.766667, abs=1e-6)
