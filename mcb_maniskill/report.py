@@ -171,7 +171,9 @@ def _read_curves(path: Path) -> dict[str, Curve]:
 
 
 def load_run(run_dir: Path) -> Run:
-    """Read one run directory; raises :class:`ReportError` when it is incomplete."""
+    """Read one run directory; raises :class:`ReportError` when it is incomplete (missing
+    files or keys) or unfinished (no evaluation at its last checkpoint step yet, e.g. a sweep still
+    running), so that partial curves never enter the tables."""
     cfg = _read_config(run_dir)
     for key in ("method", "seed", "collision_budget"):
         if cfg.get(key) is None:
@@ -189,13 +191,20 @@ def load_run(run_dir: Path) -> Run:
         replay = {k: float(stats[k]) for k in REPLAY_KEYS}
     else:
         logger.warning("%s: no replay_stats.json", run_dir)
+    curves = _read_curves(run_dir / "eval.csv")
+    last = min(int(c.steps[-1]) for c in curves.values())
+    if cfg.get("total_steps") is not None:
+        every = int(cfg.get("eval_every") or 1)
+        final = int(cfg.total_steps) // every * every  # the trainer's last evaluation step
+        if last < final:
+            raise ReportError(f"unfinished: last evaluation at step {last} of {final}")
     return Run(
         path=run_dir,
         method=method_label(str(cfg.method), budget, tau),
         seed=int(cfg.seed),
         budget=budget,
         tau=tau,
-        curves=_read_curves(run_dir / "eval.csv"),
+        curves=curves,
         replay=replay,
     )
 

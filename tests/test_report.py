@@ -47,13 +47,15 @@ def write_run(
     *,
     hydra_only: bool = False,
     replay: bool = True,
+    total_steps: int = STEPS[-1],
 ) -> None:
     """A run directory as the trainer writes it; AV, AEL and ANS follow from seed and SR."""
     cfg_path = run_dir / (".hydra/config.yaml" if hydra_only else "config.yaml")
     cfg_path.parent.mkdir(parents=True)
     cfg_path.write_text(
         f"method: {method}\nseed: {seed}\ncollision_budget: {budget}\n"
-        f"pf_tau_deg: {'null' if tau is None else tau}\nenv_id: {TRAIN}\ntotal_steps: 5000\n"
+        f"pf_tau_deg: {'null' if tau is None else tau}\nenv_id: {TRAIN}\n"
+        f"total_steps: {total_steps}\n"
     )
     with (run_dir / "eval.csv").open("w", newline="") as f:
         writer = csv.writer(f)
@@ -112,6 +114,15 @@ def test_method_labels(caplog):
     assert "mcb_k2 ran with K=5" not in caplog.text
     assert report.method_label("mcb_k2", 5, None) == "MCB-K2"
     assert "mcb_k2 ran with K=5" in caplog.text
+
+
+def test_unfinished_run_is_skipped_with_a_warning(tmp_path, caplog):
+    write_run(tmp_path / "done", "scr", 0, 1, None, (0.1, 0.2, 0.3, 0.4, 0.5))
+    write_run(tmp_path / "running", "scr", 1, 1, None, (0.1, 0.2, 0.3, 0.4, 0.5), total_steps=8000)
+    with caplog.at_level(logging.WARNING):
+        runs = report.load_runs(tmp_path)
+    assert [r.seed for r in runs] == [0]
+    assert "unfinished: last evaluation at step 5000 of 8000" in caplog.text
 
 
 def test_reevaluated_step_keeps_last_row(tmp_path):
