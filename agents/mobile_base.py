@@ -141,29 +141,29 @@ class BoxFootprint:
         """
         hx, hy = self.length / 2, self.width / 2
         cos, sin = torch.cos(yaw)[:, None], torch.sin(yaw)[:, None]
+        dx0, dy0 = segments[..., 0] - xy[:, None, 0], segments[..., 1] - xy[:, None, 1]
+        dx1, dy1 = segments[..., 2] - xy[:, None, 0], segments[..., 3] - xy[:, None, 1]
+        ax, ay = cos * dx0 + sin * dy0, cos * dy0 - sin * dx0  # segment start, body frame
+        ux, uy = cos * dx1 + sin * dy1 - ax, cos * dy1 - sin * dx1 - ay  # start -> end
 
-        def to_body(p: torch.Tensor) -> torch.Tensor:
-            d = p - xy[:, None, :]
-            x, y = d[..., 0], d[..., 1]
-            return torch.stack([cos * x + sin * y, cos * y - sin * x], dim=-1)
+        def crossing(a: torch.Tensor, u: torch.Tensor, offset: float) -> torch.Tensor:
+            """Parameter where ``a + t u`` equals ``offset`` (any ``t`` if parallel)."""
+            return (offset - a) / torch.where(u.abs() > 1e-12, u, torch.full_like(u, 1e-12))
 
-        a, b = to_body(segments[..., :2]), to_body(segments[..., 2:])
-        ab = b - a
-        corners = a.new_tensor([[hx, hy], [hx, -hy], [-hx, hy], [-hx, -hy]])
-        t_corner = ((corners - a[..., None, :]) * ab[..., None, :]).sum(-1) / (
-            (ab * ab).sum(-1, keepdim=True).clamp(min=1e-12)
-        )
-        kinks = a.new_tensor([[1, 0], [0, 1], [1, -1], [1, -1], [1, 1], [1, 1]])
+        length2 = (ux * ux + uy * uy).clamp(min=1e-12)
+        corner_t = [
+            ((cx - ax) * ux + (cy - ay) * uy) / length2 for cx in (hx, -hx) for cy in (hy, -hy)
+        ]
         d = hx - hy
-        offsets = a.new_tensor([0.0, 0.0, d, -d, d, -d])
-        num = offsets - (a[..., None, :] * kinks).sum(-1)
-        den = (ab[..., None, :] * kinks).sum(-1)
-        t_kink = num / torch.where(den.abs() > 1e-12, den, torch.full_like(den, 1e-12))
-        ends = torch.stack([torch.zeros_like(ab[..., 0]), torch.ones_like(ab[..., 0])], -1)
-        t = torch.cat([ends, t_corner, t_kink], dim=-1).clamp(0.0, 1.0)
-        q = (a[..., None, :] + t[..., None] * ab[..., None, :]).abs() - a.new_tensor([hx, hy])
-        sdf = q.clamp(min=0).norm(dim=-1) + q.amax(dim=-1).clamp(max=0)
-        dist = sdf.amin(dim=-1)
+        kink_t = [crossing(ax, ux, 0.0), crossing(ay, uy, 0.0)]
+        kink_t += [crossing(ax - ay, ux - uy, o) for o in (d, -d)]
+        kink_t += [crossing(ax + ay, ux + uy, o) for o in (d, -d)]
+        ends = [torch.zeros_like(ax), torch.ones_like(ax)]
+        t = torch.stack(ends + corner_t + kink_t, dim=-1).clamp(0.0, 1.0)
+        qx = (ax[..., None] + t * ux[..., None]).abs() - hx
+        qy = (ay[..., None] + t * uy[..., None]).abs() - hy
+        outside = torch.hypot(qx.clamp(min=0), qy.clamp(min=0))
+        dist = (outside + torch.maximum(qx, qy).clamp(max=0)).amin(dim=-1)
         return torch.where(valid, dist, torch.full_like(dist, float("inf"))).amin(dim=-1)
 
     def outline(self) -> np.ndarray:
