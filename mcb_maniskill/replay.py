@@ -104,7 +104,8 @@ class ReplayBuffer:
             self._known_nonempty = True
         u = torch.rand(batch_size, generator=generator, device=self.device, dtype=torch.float64)
         index = torch.minimum((u * self._size).long(), self._size - 1)
-        return Batch(*(getattr(self, name)[index] for name in self._FIELDS))
+        # index_select: several times faster than advanced indexing for row gathers on the CPU
+        return Batch(*(getattr(self, name).index_select(0, index) for name in self._FIELDS))
 
     def state_dict(self) -> dict[str, Any]:
         """The filled rows (always rows 0..size-1) and the write pointer."""
