@@ -42,8 +42,8 @@ def segment_distance(
     ab = b - a
     ap = points[:, None, :] - a
     t = ((ap * ab).sum(-1) / (ab * ab).sum(-1).clamp(min=1e-12)).clamp(0, 1)
-    dist = (ap - t[..., None] * ab).norm(dim=-1)
-    return torch.where(valid, dist, torch.full_like(dist, float("inf"))).amin(dim=-1)
+    dist = torch.linalg.vector_norm(ap - t[..., None] * ab, dim=-1)
+    return torch.where(valid, dist, torch.inf).amin(dim=-1)
 
 
 class Footprint(Protocol):
@@ -224,10 +224,9 @@ class MobileBase(BaseAgent):
         """``[N, 3]`` planar pose ``(x, y, yaw)``; yaw is unwrapped."""
         return self.robot.get_qpos()[:, :3]
 
-    @property
-    def body_velocity(self) -> torch.Tensor:
-        """``[N, 2]`` forward velocity and yaw rate."""
-        qvel, yaw = self.robot.get_qvel(), self.robot.get_qpos()[:, 2]
+    def body_velocity(self, yaw: torch.Tensor) -> torch.Tensor:
+        """``[N, 2]`` forward velocity and yaw rate, given the current yaw ``pose2d[:, 2]``."""
+        qvel = self.robot.get_qvel()
         forward = qvel[:, 0] * torch.cos(yaw) + qvel[:, 1] * torch.sin(yaw)
         return torch.stack([forward, qvel[:, 2]], dim=1)
 

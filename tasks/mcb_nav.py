@@ -54,6 +54,13 @@ def _pad(rows: list[np.ndarray], width: int, device: torch.device) -> tuple[torc
     return torch.from_numpy(out).to(device), torch.from_numpy(valid).to(device)
 
 
+def _zeroed(values: torch.Tensor, env_idx: torch.Tensor) -> torch.Tensor:
+    """A copy of ``values`` with the rows ``env_idx`` set to zero."""
+    out = values.clone()
+    out[env_idx] = 0
+    return out
+
+
 def wrap_angle(angle: torch.Tensor) -> torch.Tensor:
     """Wrap angles to (-pi, pi]."""
     return torch.atan2(torch.sin(angle), torch.cos(angle))
@@ -202,6 +209,9 @@ class MCBNavEnv(BaseEnv):
         self.collision_count = torch.zeros(n, dtype=torch.int32, device=self.device)
         self.goal_distance = torch.zeros(n, device=self.device)
         self._events = self._no_events()
+        self._step_pose: torch.Tensor | None = None
+        reach = (self.agent.MAX_LINEAR + self.agent.MAX_ANGULAR * radius) / self.control_freq
+        self._contact_margin = 2 * self.sim_config.scene_config.contact_offset + reach
 
     def _spawn_pairs(self, free: np.ndarray, env_index: int) -> np.ndarray:
         """Spawn points ``[F, 3]``: x, y and whether a goal at least the minimum distance
@@ -250,29 +260,42 @@ class MCBNavEnv(BaseEnv):
         yaw = (torch.rand(b, device=self.device) * 2 - 1) * torch.pi
         self.agent.robot.set_qpos(torch.cat([start_xy, yaw[:, None]], dim=1))
         self.agent.robot.set_qvel(torch.zeros(b, 3, device=self.device))
-        self.collision_count[env_idx] = 0
+        # new tensors, not in-place writes: infos already returned keep their values
+        self.collision_count = _zeroed(self.collision_count, env_idx)
         self.goal_distance[env_idx] = (self.goal[env_idx] - start_xy).norm(dim=-1)
-        for value in self._events.values():
-            value[env_idx] = 0
+        self._events = {k: _zeroed(v, env_idx) for k, v in self._events.items()}
 
     def footprint_gap(self) -> torch.Tensor:
         """``[N]`` signed distance of the footprint to the nearest obstacle or wall edge."""
-        pose = self.agent.pose2d
+        return self._gap(self._pose2d())
+
+    def _gap(self, pose: torch.Tensor) -> torch.Tensor:
         return self.agent.footprint.gap(pose[:, :2], pose[:, 2], self.segments, self.segment_valid)
+
+    def _pose2d(self) -> torch.Tensor:
+        """The agent's planar pose, read once per ``step()`` after the physics (nothing
+        moves the robot between there and the step's end) and afresh outside a step."""
+        return self.agent.pose2d if self._step_pose is None else self._step_pose
+
+    def step(self, action):
+        _check_action(action, self.num_envs)
+        try:
+            return super().step(action)
+        finally:
+            self._step_pose = None
 
     def _step_action(self, action):
         """Simulate one control step, then compute its events (after ManiSkill has fetched
         the GPU state). Only ``step()`` gets here, so resets never count collisions."""
         action = super()._step_action(action)
-        self._update_events()
+        self._step_pose = self.agent.pose2d
+        self._update_events(self._step_pose)
         return action
 
-    def _update_events(self) -> None:
-        collision = (self.agent.contact_force() > self.CONTACT_FORCE_THRESHOLD) | (
-            self.footprint_gap() < -self.PENETRATION_TOLERANCE
-        )
-        distance = (self.goal - self.agent.pose2d[:, :2]).norm(dim=-1)
-        self.collision_count += collision.int()
+    def _update_events(self, pose: torch.Tensor) -> None:
+        distance = torch.linalg.vector_norm(self.goal - pose[:, :2], dim=-1)
+        collision = self._collision(self._gap(pose))
+        self.collision_count = self.collision_count + collision
         self._events = dict(
             success=(distance < self.GOAL_RADIUS) & ~collision,
             collision=collision,
@@ -282,34 +305,50 @@ class MCBNavEnv(BaseEnv):
         )
         self.goal_distance = distance
 
+    def _collision(self, gap: torch.Tensor) -> torch.Tensor:
+        """``[N]`` contact force above the threshold, or footprint overlap (``gap`` below
+        the tolerance).
+
+        On the CPU backend the contact query (ManiSkill's Python loop over PhysX's
+        contacts) is skipped while every footprint is clear by ``_contact_margin``, both
+        shapes' contact offsets plus one control step of travel at top speed: the base was
+        then beyond PhysX's contact distance for the whole step, so it had no contact. On
+        the GPU the query always runs (batched, without a host sync).
+        """
+        overlap = gap < -self.PENETRATION_TOLERANCE
+        if not self.gpu_sim_enabled and bool(gap.min() > self._contact_margin):
+            return overlap
+        return overlap | (self.agent.contact_force() > self.CONTACT_FORCE_THRESHOLD)
+
     def evaluate(self) -> dict[str, Any]:
-        pose = self.agent.pose2d
-        events = {k: v.clone() for k, v in self._events.items()}
+        # the event tensors and counts are replaced, never written in place, so the info
+        # can hold them without copies
+        pose = self._pose2d()
         heading = wrap_angle(pose[:, 2])
         return dict(
-            **events,
-            fail=events["budget_exhausted"],
-            collision_count=self.collision_count.clone(),
+            **self._events,
+            fail=self._events["budget_exhausted"],
+            collision_count=self.collision_count,
             heading=heading,
             pose=torch.cat([pose[:, :2], heading[:, None]], dim=1),
         )
 
     def lidar(self) -> torch.Tensor:
         """``[N, num_beams]`` LiDAR ranges from the base centre, beam 0 straight ahead."""
-        pose = self.agent.pose2d
+        pose = self._pose2d()
         angles = pose[:, 2:3] + self.beam_angles[None]
         return cast_rays(pose[:, :2], angles, self.segments, self.segment_valid, self.lidar_range)
 
     def _get_obs_state_dict(self, info: dict):
-        pose = self.agent.pose2d
+        pose = self._pose2d()
         to_goal = self.goal - pose[:, :2]
         bearing = wrap_angle(torch.atan2(to_goal[:, 1], to_goal[:, 0]) - pose[:, 2])
         nav = torch.cat(
             [
                 self.lidar(),
-                to_goal.norm(dim=-1, keepdim=True),
+                torch.linalg.vector_norm(to_goal, dim=-1, keepdim=True),
                 bearing[:, None],
-                self.agent.body_velocity,
+                self.agent.body_velocity(pose[:, 2]),
             ],
             dim=1,
         )
@@ -319,10 +358,6 @@ class MCBNavEnv(BaseEnv):
         reward = self.PROGRESS_SCALE * info["progress"]
         reward = torch.where(info["success"], self.SUCCESS_REWARD, reward)
         return torch.where(info["collision"], self.COLLISION_REWARD, reward)
-
-    def step(self, action):
-        _check_action(action, self.num_envs)
-        return super().step(action)
 
 
 def _check_action(action, num_envs: int) -> None:
