@@ -26,7 +26,10 @@ import numpy as np
 import sapien
 import torch
 from mani_skill.agents.base_agent import BaseAgent
-from mani_skill.agents.controllers.pd_base_vel import PDBaseForwardVelControllerConfig
+from mani_skill.agents.controllers.pd_base_vel import (
+    PDBaseForwardVelController,
+    PDBaseForwardVelControllerConfig,
+)
 from mani_skill.agents.registration import register_agent
 
 Z_TO_X = sapien.Pose(q=[np.sqrt(0.5), 0.0, -np.sqrt(0.5), 0.0])
@@ -171,6 +174,24 @@ class BoxFootprint:
         return np.array([[hx, hy], [-hx, hy], [-hx, -hy], [hx, -hy], [hx, hy]])
 
 
+class ForwardVelController(PDBaseForwardVelController):
+    """ManiSkill's forward-velocity base controller with its drive targets
+    ``(v cos yaw, v sin yaw, w)`` computed directly: the same values as its batched
+    2 x 2 rotation-matrix product, in half the torch ops."""
+
+    def set_action(self, action: torch.Tensor) -> None:
+        action = self._preprocess_action(action)
+        yaw, forward = self.qpos[:, 2], action[:, 0]
+        targets = torch.stack([forward * torch.cos(yaw), forward * torch.sin(yaw), action[:, 1]], 1)
+        self.articulation.set_joint_drive_velocity_targets(
+            targets, self.joints, self.active_joint_indices
+        )
+
+
+class ForwardVelControllerConfig(PDBaseForwardVelControllerConfig):
+    controller_cls = ForwardVelController
+
+
 class MobileBase(BaseAgent):
     """Base class of the code-defined planar bases; subclasses set ``uid`` and ``footprint``."""
 
@@ -210,7 +231,7 @@ class MobileBase(BaseAgent):
     @property
     def _controller_configs(self):
         return dict(
-            base_vel=PDBaseForwardVelControllerConfig(
+            base_vel=ForwardVelControllerConfig(
                 ["root_x_joint", "root_y_joint", "root_yaw_joint"],
                 lower=[0.0, -self.MAX_ANGULAR],
                 upper=[self.MAX_LINEAR, self.MAX_ANGULAR],
