@@ -10,8 +10,13 @@ Two evaluation orders give bit-identical ranges (the same arithmetic per ray-seg
   it is used on the GPU, and on the CPU for small batches, where op overhead dominates;
 - candidates (CPU, large batches): a segment seen from the origin subtends an arc of
   directions, and only the beams inside that arc (widened by ``ANGLE_MARGIN``) can hit
-  it; beams are sorted by direction per env, the arc's beams found by binary search, and
-  only those pairs are tested (about 40x fewer than dense for the default layouts).
+  it; only those pairs are tested (about 60x fewer than dense for the default layouts).
+  When the beams are uniformly spaced, ``heading + i 2 pi / B`` as the env casts them,
+  the arc's beams follow from its ends by rounding; otherwise beams are sorted by
+  direction per env and the arc's beams found by binary search.
+
+The CPU kernels avoid comparisons, boolean masks and ``where`` on large tensors (several
+times slower there than float arithmetic): conditions become ``0.0`` / ``-1.0`` floats.
 """
 
 from __future__ import annotations
@@ -25,8 +30,16 @@ ANGLE_MARGIN = 1e-3
 """Radians added on both sides of a segment's arc, far above float32 angle rounding."""
 ENDPOINT_TOLERANCE = 1e-3
 """Metres; closer to an endpoint, float32 rounding of the arc could exceed the margin."""
+UNIFORM_TOLERANCE = 1e-5
+"""Radians; beams this close to ``heading + i 2 pi / B`` count as uniformly spaced (the arcs
+are widened by as much)."""
 DENSE_MAX_PAIRS = 2**16
 """Up to this many ray-segment pairs the dense order is faster on the CPU."""
+MIN_DENOMINATOR = torch.nextafter(torch.tensor(1e-9), torch.tensor(1.0)).item()
+"""The smallest float32 above 1e-9: rays and segments whose directions have a smaller cross
+product are parallel (never hit)."""
+MISS = 1e30
+"""Added to the distance of a ray-segment pair that does not hit (above any range)."""
 
 
 def cast_rays(
@@ -47,59 +60,114 @@ def cast_rays(
 
 def cast_rays_dense(origins, angles, segments, valid, max_range) -> torch.Tensor:
     """:func:`cast_rays` as one broadcast over envs x beams x segments."""
-    d = torch.stack([torch.cos(angles), torch.sin(angles)], dim=-1)[:, :, None, :]  # N,B,1,2
-    p = segments[:, None, :, :2]  # N,1,S,2
-    t = _hit_distance(d, p, segments[:, None, :, 2:] - p, p - origins[:, None, None, :], max_range)
-    t = torch.where(valid[:, None, :], t, max_range)
+    w, e = _relative_segments(origins, segments)
+    e = e * valid  # padding rows: zero vectors, parallel to every ray
+    wx, wy, ex, ey = (v[:, None, :] for v in (w[0, 0], w[1, 0], e[0], e[1]))  # N,1,S
+    dx, dy = torch.cos(angles)[..., None], torch.sin(angles)[..., None]  # N,B,1
+    t = _hit_distance(dx, dy, wx, wy, ex, ey)
     return t.amin(dim=-1).clamp(max=max_range)
 
 
 def _cast_rays_candidates(origins, angles, segments, valid, max_range) -> torch.Tensor:
     """:func:`cast_rays` over the (beam, segment) pairs whose arc test passes."""
     n, b = angles.shape
-    s = segments.shape[1]
     device = angles.device
-    # the arc [start, start + width] of directions from the origin to each segment
-    w = segments[..., :2] - origins[:, None, :]
-    q = segments[..., 2:] - origins[:, None, :]
-    a_w, a_q = torch.atan2(w[..., 1], w[..., 0]), torch.atan2(q[..., 1], q[..., 0])
-    span = torch.remainder(a_q - a_w + math.pi, TWO_PI) - math.pi
-    start = torch.remainder(torch.where(span >= 0, a_w, a_q) - ANGLE_MARGIN, TWO_PI)
-    # all directions when the origin is (nearly) on the segment or at an endpoint, where
-    # the arc is ill-conditioned
-    endpoint = (
-        torch.minimum(w[..., 0].hypot(w[..., 1]), q[..., 0].hypot(q[..., 1])) < ENDPOINT_TOLERANCE
+    w, e = _relative_segments(origins, segments)
+    heading = _uniform_heading(angles)
+    # the arc [lo, lo + |span|] (widened by the margin) of directions from the origin to
+    # each segment, in beam spacings from the heading for uniform beams (beam i at i),
+    # else in radians
+    if heading is None:
+        scale, period, margin, shift = 1.0, TWO_PI, ANGLE_MARGIN, ANGLE_MARGIN
+    else:
+        scale, period = b / TWO_PI, b
+        margin = (ANGLE_MARGIN + UNIFORM_TOLERANCE) * scale
+        shift = heading * scale + margin
+    a = torch.atan2(w[1], w[0]).mul_(scale).sub_(shift)  # [start | end, N, S], less the margin
+    span = a[1] - a[0]
+    span.sub_(torch.round(span / period).mul_(period))  # wrapped to +-period / 2
+    lo = span.clamp(max=0).add_(a[0])
+    span.abs_()
+    # all directions where the origin is (nearly) on the segment or at an endpoint, where
+    # the arc is ill-conditioned: 0 there, -1 elsewhere
+    d2 = w[0].square().addcmul_(w[1], w[1])
+    near = torch.minimum(d2[0], d2[1]).neg_().add_(ENDPOINT_TOLERANCE**2)
+    all_round = _negative(torch.maximum(near, span - (period / 2 - margin)))
+    if heading is None:
+        sorted_angles, order = torch.sort(torch.remainder(angles, TWO_PI), dim=1)
+        circle = torch.cat([sorted_angles, sorted_angles + TWO_PI], dim=1)
+        lo = torch.remainder(lo, TWO_PI)
+        first = torch.searchsorted(circle, lo)
+        hi = lo.add_(span).add_(2 * margin)
+        count = torch.searchsorted(circle, hi, right=True).sub_(first).float()
+    else:
+        # lo > -2 B - 1 since a > -1.5 B, so slots from 2 B on (below) hold beams 0, 1, ...
+        first = lo.ceil()
+        count = lo.add_(span).add_(2 * margin + 1).floor_().sub_(first)
+        first = first.int().add_(2 * b)
+    count = count.add_(all_round.add_(1), alpha=b).clamp_(0, b).mul_(valid.view(torch.uint8))
+    count = count.int().reshape(-1)
+    # one row per candidate pair: its segment (flat env * S + s) and its slot; each env has
+    # 4 B beam slots (env * 4 B + j), slot j for beam j mod B (the j mod B-th in direction
+    # order if sorted); index_select: the fastest 1-D gather on the CPU
+    end = count.cumsum(0, dtype=torch.int32)
+    pair = _repeat_index(count, end)
+    env_slots = torch.arange(0, n * 4 * b, 4 * b, device=device, dtype=torch.int32)[:, None]
+    base = (first + env_slots).reshape(-1).sub_(end).add_(count)
+    slot = base.index_select(0, pair).add_(torch.arange(len(pair), device=device, dtype=pair.dtype))
+    dx, dy = torch.cos(angles), torch.sin(angles)
+    if heading is None:
+        dx, dy = dx.gather(1, order), dy.gather(1, order)
+    t = _hit_distance(
+        *(v.repeat(1, 4).reshape(-1).index_select(0, slot) for v in (dx, dy)),
+        *(v.reshape(-1).index_select(0, pair) for v in (w[0, 0], w[1, 0], e[0], e[1])),
     )
-    all_round = (span.abs() >= math.pi - ANGLE_MARGIN) | endpoint
-    width = torch.where(all_round, TWO_PI, span.abs() + 2 * ANGLE_MARGIN)
-    # beams sorted by direction, the list repeated once shifted by 2 pi for arcs that wrap
-    sorted_angles, order = torch.sort(torch.remainder(angles, TWO_PI), dim=1)
-    circle = torch.cat([sorted_angles, sorted_angles + TWO_PI], dim=1)
-    first = torch.searchsorted(circle, start)
-    count = (torch.searchsorted(circle, start + width, right=True) - first).clamp(max=b)
-    count = torch.where(valid, count, 0).reshape(-1)
-    # one row per candidate pair: its segment (flat env * S + s) and its ray (env * B + beam)
-    # (index_select: the fastest 1-D gather on the CPU)
-    pair = torch.repeat_interleave(torch.arange(n * s, device=device), count)
-    rank = torch.arange(len(pair), device=device) - (count.cumsum(0) - count).index_select(0, pair)
-    env = pair // s
-    sorted_beam = (first.reshape(-1).index_select(0, pair) + rank) % b
-    ray = env * b + order.reshape(-1).index_select(0, env * b + sorted_beam)
-    d = torch.stack([torch.cos(angles), torch.sin(angles)], dim=-1).reshape(-1, 2)
-    seg = segments.reshape(-1, 4).index_select(0, pair)
-    p = seg[:, :2]
-    w = p - origins.index_select(0, env)
-    t = _hit_distance(d.index_select(0, ray), p, seg[:, 2:] - p, w, max_range)
-    ranges = torch.full((n * b,), max_range, device=device, dtype=t.dtype)
-    return ranges.scatter_reduce_(0, ray, t, "amin").reshape(n, b)
+    ranges = torch.full((n * 4 * b,), max_range, device=device, dtype=t.dtype)
+    ranges = ranges.scatter_reduce_(0, slot, t, "amin").reshape(n, 4, b).amin(dim=1)
+    return ranges if heading is not None else torch.empty_like(ranges).scatter_(1, order, ranges)
 
 
-def _hit_distance(d, p, e, w, max_range) -> torch.Tensor:
+def _relative_segments(origins, segments) -> tuple[torch.Tensor, torch.Tensor]:
+    """Segment ends relative to the origin ``w`` [x | y, start | end, N, S] and segment
+    vectors ``e`` [x | y, N, S], as contiguous planes."""
+    n, s = segments.shape[:2]
+    ends = segments.reshape(n, s, 2, 2).permute(3, 2, 0, 1).contiguous()
+    e = ends[:, 1] - ends[:, 0]
+    return ends.sub_(origins.T[:, None, :, None]), e
+
+
+def _uniform_heading(angles) -> torch.Tensor | None:
+    """Headings [N, 1] in [0, 2 pi) if every row of ``angles`` is ``heading + i 2 pi / B``
+    within ``UNIFORM_TOLERANCE``, else None."""
+    b = angles.shape[1]
+    heading = torch.remainder(angles[:, :1], TWO_PI)
+    offset = angles - heading - torch.arange(b, device=angles.device) * (TWO_PI / b)
+    residual = torch.remainder(offset + math.pi, TWO_PI) - math.pi
+    return heading if residual.abs().max() <= UNIFORM_TOLERANCE else None
+
+
+def _repeat_index(count, end) -> torch.Tensor:
+    """``torch.repeat_interleave(count)`` (index i ``count[i]`` times) given ``end =
+    count.cumsum(0)``, about 3x faster on the CPU: output position p holds the last index
+    whose run starts at or before p, so the running count of run starts, less one."""
+    starts = torch.zeros(int(end[-1]) + 1, dtype=end.dtype, device=end.device)
+    starts.index_add_(0, end - count, count.new_ones(1).expand_as(count))
+    return starts[:-1].cumsum(0, dtype=end.dtype).sub_(1)
+
+
+def _hit_distance(dx, dy, wx, wy, ex, ey) -> torch.Tensor:
     """Distance along unit ray directions ``d`` to segments ``p + u e`` (``w = p - origin``),
-    ``max_range`` where the ray misses; all arguments broadcast together."""
-    denom = d[..., 0] * e[..., 1] - d[..., 1] * e[..., 0]
-    nonparallel = denom.abs() > 1e-9
-    safe = torch.where(nonparallel, denom, 1.0)
-    t = (w[..., 0] * e[..., 1] - w[..., 1] * e[..., 0]) / safe
-    u = (w[..., 0] * d[..., 1] - w[..., 1] * d[..., 0]) / safe
-    return torch.where(nonparallel & (t >= 0) & (u >= 0) & (u <= 1), t, max_range)
+    ``MISS`` or twice that added where the ray misses; all arguments broadcast together."""
+    denom = (dx * ey).sub_(dy * ex)
+    parallel = _negative(denom.abs().sub_(MIN_DENOMINATOR))
+    safe = denom.sub_(parallel)  # any nonzero divisor for parallel pairs
+    t = (wx * ey).sub_(wy * ex) / safe
+    u = (wx * dy).sub_(wy * dx).div_(safe)
+    outside = torch.minimum(t, u)
+    outside = _negative(torch.minimum(outside, u.neg_().add_(1), out=outside))  # t, u, 1 - u
+    return t.sub_(outside.add_(parallel), alpha=MISS)
+
+
+def _negative(x: torch.Tensor) -> torch.Tensor:
+    """``-1.0`` where ``x < 0``, else ``0.0`` (in place)."""
+    return x.clamp_(-1, 0).floor_()
