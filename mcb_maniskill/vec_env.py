@@ -130,32 +130,51 @@ class GpuVecEnv(VecEnv):
         self._env.close()
 
 
+_ARRAY_FIELDS = ("obs", "reward", "terminated", "truncated", "final_obs")
+"""The :class:`StepResult` fields other than ``info``."""
+
+
 class _AutoResetEnv:
-    """A single CPU env that resets itself when done and reports numpy arrays."""
+    """A single CPU env that resets itself when done; batched tensors of one env."""
 
     def __init__(self, env_id: str, sim_backend: str, env_kwargs: dict):
         self.env = make_single_env(env_id, sim_backend, 1, **env_kwargs)
 
-    def reset(self, seed: int | None) -> np.ndarray:
+    def reset(self, seed: int | None) -> torch.Tensor:
         """A seeded reset also seeds torch's RNG in this process, which the env's later
         unseeded (auto) resets draw from, so they repeat in and out of worker processes."""
         if seed is not None:
             torch.manual_seed(seed)
-        return self.env.reset(seed=seed)[0][0].numpy()
+        return self.env.reset(seed=seed)[0]
 
-    def step(self, action: np.ndarray) -> tuple:
-        obs, reward, terminated, truncated, info = self.env.step(torch.as_tensor(action)[None])
-        final_obs = obs[0].numpy()
+    def step(self, action: torch.Tensor) -> StepResult:
+        """Step with ``action`` [1, 2]. The info tensors are the step's own: the task
+        replaces its event tensors rather than writing them in place, so the reset that
+        follows a done step leaves them alone."""
+        obs, reward, terminated, truncated, info = self.env.step(action)
         done = bool(terminated[0] or truncated[0])
-        next_obs = self.env.reset()[0][0].numpy() if done else final_obs
-        infos = {k: info[k][0].numpy() for k in INFO_KEYS}
-        return next_obs, float(reward[0]), bool(terminated[0]), bool(truncated[0]), infos, final_obs
+        next_obs = self.env.reset()[0] if done else obs
+        return StepResult(
+            next_obs, reward.float(), terminated, truncated, {k: info[k] for k in INFO_KEYS}, obs
+        )
+
+
+class _NumpyAutoResetEnv(_AutoResetEnv):
+    """:class:`_AutoResetEnv` speaking numpy, for the pipe of a worker process."""
+
+    def reset(self, seed: int | None) -> np.ndarray:
+        return super().reset(seed).numpy()
+
+    def step(self, action: np.ndarray) -> StepResult:
+        result = super().step(torch.from_numpy(action))
+        fields = {f: getattr(result, f).numpy() for f in _ARRAY_FIELDS}
+        return StepResult(**fields, info={k: v.numpy() for k, v in result.info.items()})
 
 
 def _worker(conn, env_id: str, sim_backend: str, env_kwargs: dict) -> None:
     torch.set_num_threads(1)
     try:
-        env = _AutoResetEnv(env_id, sim_backend, env_kwargs)
+        env = _NumpyAutoResetEnv(env_id, sim_backend, env_kwargs)
         conn.send(("ok", None))
     except Exception as err:  # report construction errors to the parent
         conn.send(("error", err))
@@ -215,28 +234,27 @@ class CpuVecEnv(VecEnv):
         return payload
 
     def _call(self, cmd: str, args: list) -> list:
-        if self._local is not None:
-            return [getattr(self._local, cmd)(args[0])]
         for conn, arg in zip(self._conns, args, strict=True):
             conn.send((cmd, arg))
         return [self._receive(conn) for conn in self._conns]
 
     def reset(self, seed: int | None = None) -> torch.Tensor:
+        if self._local is not None:
+            return self._local.reset(seed)
         seeds = [None if seed is None else seed + i for i in range(self.num_envs)]
-        return torch.from_numpy(np.stack(self._call("reset", seeds)))
+        return torch.from_numpy(np.concatenate(self._call("reset", seeds)))
 
     def step(self, action: torch.Tensor) -> StepResult:
-        results = self._call("step", list(action.detach().cpu().numpy()))
-        obs, reward, terminated, truncated, infos, final_obs = zip(*results, strict=True)
-        info = {k: torch.from_numpy(np.stack([i[k] for i in infos])) for k in INFO_KEYS}
-        return StepResult(
-            torch.from_numpy(np.stack(obs)),
-            torch.tensor(reward, dtype=torch.float32),
-            torch.tensor(terminated),
-            torch.tensor(truncated),
-            info,
-            torch.from_numpy(np.stack(final_obs)),
-        )
+        action = action.detach().cpu()
+        if self._local is not None:
+            return self._local.step(action)
+        results = self._call("step", list(action.numpy()[:, None]))
+
+        def cat(arrays: list[np.ndarray]) -> torch.Tensor:
+            return torch.from_numpy(np.concatenate(arrays))
+
+        fields = {f: cat([getattr(r, f) for r in results]) for f in _ARRAY_FIELDS}
+        return StepResult(**fields, info={k: cat([r.info[k] for r in results]) for k in INFO_KEYS})
 
     def close(self) -> None:
         if self._local is not None:
