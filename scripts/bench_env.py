@@ -8,8 +8,9 @@ done; only ``step`` is timed) against the physics floor: the same env's scene an
 settings stepped with the controller alone (``agent.set_action``, then
 ``agent.before_simulation_step`` and ``scene.step`` ``sim_steps_per_control`` times), i.e.
 no LiDAR, observation, reward, collision or budget logic; and the trainer's path
-(``make_vec_env``, auto-reset, numpy transfer). (b) ``tasks.lidar.cast_rays`` on the CPU for
-1, 64 and 1,024 envs x the env's beams against a plain per-ray, per-segment Python loop.
+(``make_vec_env`` with one in-process env, auto-reset). (b) ``tasks.lidar.cast_rays`` on
+the CPU for 1, 64 and 1,024 envs x the env's beams against a plain per-ray, per-segment
+Python loop.
 (c) IR-SIM (``ir-sim``, from the ``bench`` extra) on the same layout: one diff-drive disk
 robot, the same beams and range, the layout's convex pieces as polygon obstacles, the same
 control period, headless; a collided robot is moved to a free point (not timed).
