@@ -165,10 +165,11 @@ class _NumpyAutoResetEnv(_AutoResetEnv):
     def reset(self, seed: int | None) -> np.ndarray:
         return super().reset(seed).numpy()
 
-    def step(self, action: np.ndarray) -> StepResult:
+    def step(self, action: np.ndarray) -> dict:
+        """The :class:`StepResult` fields as numpy arrays, ``info`` a dict of them."""
         result = super().step(torch.from_numpy(action))
         fields = {f: getattr(result, f).numpy() for f in _ARRAY_FIELDS}
-        return StepResult(**fields, info={k: v.numpy() for k, v in result.info.items()})
+        return dict(fields, info={k: v.numpy() for k, v in result.info.items()})
 
 
 def _worker(conn, env_id: str, sim_backend: str, env_kwargs: dict) -> None:
@@ -253,8 +254,9 @@ class CpuVecEnv(VecEnv):
         def cat(arrays: list[np.ndarray]) -> torch.Tensor:
             return torch.from_numpy(np.concatenate(arrays))
 
-        fields = {f: cat([getattr(r, f) for r in results]) for f in _ARRAY_FIELDS}
-        return StepResult(**fields, info={k: cat([r.info[k] for r in results]) for k in INFO_KEYS})
+        fields = {f: cat([r[f] for r in results]) for f in _ARRAY_FIELDS}
+        info = {k: cat([r["info"][k] for r in results]) for k in INFO_KEYS}
+        return StepResult(**fields, info=info)
 
     def close(self) -> None:
         if self._local is not None:

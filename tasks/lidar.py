@@ -13,10 +13,13 @@ Two evaluation orders give bit-identical ranges (the same arithmetic per ray-seg
   it; only those pairs are tested (about 60x fewer than dense for the default layouts).
   When the beams are uniformly spaced, ``heading + i 2 pi / B`` as the env casts them,
   the arc's beams follow from its ends by rounding; otherwise beams are sorted by
-  direction per env and the arc's beams found by binary search.
+  direction per env and the arc's beams found by binary search. The env's own CPU path
+  (one env per process) stays below the dense threshold; this order serves large CPU
+  batches of rays, e.g. many envs' scans evaluated together.
 
 The CPU kernels avoid comparisons, boolean masks and ``where`` on large tensors (several
 times slower there than float arithmetic): conditions become ``0.0`` / ``-1.0`` floats.
+A NaN origin or angle gives NaN ranges.
 """
 
 from __future__ import annotations
@@ -73,7 +76,9 @@ def _cast_rays_candidates(origins, angles, segments, valid, max_range) -> torch.
     n, b = angles.shape
     device = angles.device
     w, e = _relative_segments(origins, segments)
-    heading = _uniform_heading(angles)
+    # uniform beams take the rounding route while the arcs' widening stays under one beam
+    # spacing (B < 6,221), which the slot arithmetic below relies on
+    heading = _uniform_heading(angles) if b * (ANGLE_MARGIN + UNIFORM_TOLERANCE) < TWO_PI else None
     # the arc [lo, lo + |span|] (widened by the margin) of directions from the origin to
     # each segment, in beam spacings from the heading for uniform beams (beam i at i),
     # else in radians
@@ -101,11 +106,12 @@ def _cast_rays_candidates(origins, angles, segments, valid, max_range) -> torch.
         hi = lo.add_(span).add_(2 * margin)
         count = torch.searchsorted(circle, hi, right=True).sub_(first).float()
     else:
-        # lo > -2 B - 1 since a > -1.5 B, so slots from 2 B on (below) hold beams 0, 1, ...
+        # lo >= -2 B - margin > -2 B - 1 since a >= -1.5 B - margin, so slots from 2 B on
+        # (below) hold beams 0, 1, ...
         first = lo.ceil()
         count = lo.add_(span).add_(2 * margin + 1).floor_().sub_(first)
         first = first.int().add_(2 * b)
-    count = count.add_(all_round.add_(1), alpha=b).clamp_(0, b).mul_(valid.view(torch.uint8))
+    count = count.add_(all_round.add_(1), alpha=b).clamp_(0, b).mul_(valid.to(count.dtype))
     count = count.int().reshape(-1)
     # one row per candidate pair: its segment (flat env * S + s) and its slot; each env has
     # 4 B beam slots (env * 4 B + j), slot j for beam j mod B (the j mod B-th in direction
@@ -137,7 +143,7 @@ def _relative_segments(origins, segments) -> tuple[torch.Tensor, torch.Tensor]:
 
 
 def _uniform_heading(angles) -> torch.Tensor | None:
-    """Headings [N, 1] in [0, 2 pi) if every row of ``angles`` is ``heading + i 2 pi / B``
+    """Headings [N, 1] in [0, 2 pi] if every row of ``angles`` is ``heading + i 2 pi / B``
     within ``UNIFORM_TOLERANCE``, else None."""
     b = angles.shape[1]
     heading = torch.remainder(angles[:, :1], TWO_PI)

@@ -307,13 +307,15 @@ class MCBNavEnv(BaseEnv):
 
     def _collision(self, gap: torch.Tensor) -> torch.Tensor:
         """``[N]`` contact force above the threshold, or footprint overlap (``gap`` below
-        the tolerance).
+        ``-PENETRATION_TOLERANCE``).
 
         On the CPU backend the contact query (ManiSkill's Python loop over PhysX's
         contacts) is skipped while every footprint is clear by ``_contact_margin``, both
-        shapes' contact offsets plus one control step of travel at top speed: the base was
-        then beyond PhysX's contact distance for the whole step, so it had no contact. On
-        the GPU the query always runs (batched, without a host sync).
+        shapes' contact offsets plus one control step of travel at top speed (the velocity
+        drive does not push the base past its target speed): the base was then beyond
+        PhysX's contact distance for the whole step, so it had no contact (the query only
+        sees the last substep anyway). On the GPU the query always runs (batched, without
+        a host sync).
         """
         overlap = gap < -self.PENETRATION_TOLERANCE
         if not self.gpu_sim_enabled and bool(gap.min() > self._contact_margin):

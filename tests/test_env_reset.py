@@ -133,3 +133,27 @@ def test_done_cpu_env_is_reset_and_the_other_keeps_its_state():
         torch.testing.assert_close(idle.obs, result.obs, atol=1e-4, rtol=0)
     finally:
         vec.close()
+
+
+def test_in_process_env_keeps_the_done_steps_info_after_its_auto_reset():
+    # one env runs without worker pipes: the returned tensors are the env's own, so the
+    # auto-reset that follows a done step must not write into them
+    vec = make_vec_env("MCBNav-v0", num_envs=1, collision_budget=1)
+    try:
+        vec.reset(seed=0)
+        for _ in range(200):
+            result = vec.step(torch.tensor([[1.0, 0.0]]))
+            if result.done.any():
+                break
+        assert result.terminated.tolist() == [True]
+        info = {k: v.clone() for k, v in result.info.items()}
+        idle = vec.step(torch.tensor([[0.0, 0.0]]))
+        for key, value in info.items():
+            assert torch.equal(result.info[key], value), key
+        assert result.info["collision"][0] or result.info["success"][0]
+        if result.info["collision"][0]:
+            assert result.info["collision_count"].tolist() == [1]
+        assert idle.info["collision_count"].tolist() == [0]
+        assert (result.final_obs - result.obs).abs().max() > 0.1
+    finally:
+        vec.close()
