@@ -151,7 +151,7 @@ class BoxFootprint:
 
         def crossing(a: torch.Tensor, u: torch.Tensor, offset: float) -> torch.Tensor:
             """Parameter where ``a + t u`` equals ``offset`` (any ``t`` if parallel)."""
-            return (offset - a) / torch.where(u.abs() > 1e-12, u, torch.full_like(u, 1e-12))
+            return (offset - a) / torch.where(u.abs() > 1e-12, u, 1e-12)
 
         length2 = (ux * ux + uy * uy).clamp(min=1e-12)
         corner_t = [
@@ -167,7 +167,7 @@ class BoxFootprint:
         qy = (ay[..., None] + t * uy[..., None]).abs() - hy
         outside = torch.hypot(qx.clamp(min=0), qy.clamp(min=0))
         dist = (outside + torch.maximum(qx, qy).clamp(max=0)).amin(dim=-1)
-        return torch.where(valid, dist, torch.full_like(dist, float("inf"))).amin(dim=-1)
+        return torch.where(valid, dist, torch.inf).amin(dim=-1)
 
     def outline(self) -> np.ndarray:
         hx, hy = self.length / 2, self.width / 2

@@ -13,8 +13,8 @@ bootstrap from the real next state.
 
 from __future__ import annotations
 
+import dataclasses
 import multiprocessing as mp
-from dataclasses import dataclass
 
 import gymnasium as gym
 import numpy as np
@@ -33,7 +33,7 @@ INFO_KEYS = (
 planar pose ``[N, 3]`` after the step, for recordings)."""
 
 
-@dataclass
+@dataclasses.dataclass
 class StepResult:
     """One batched step: ``obs`` is the observation to act on next (reset where done);
     ``final_obs`` the true observation after the step for every env."""
@@ -130,7 +130,7 @@ class GpuVecEnv(VecEnv):
         self._env.close()
 
 
-_ARRAY_FIELDS = ("obs", "reward", "terminated", "truncated", "final_obs")
+_ARRAY_FIELDS = tuple(f.name for f in dataclasses.fields(StepResult) if f.name != "info")
 """The :class:`StepResult` fields other than ``info``."""
 
 
