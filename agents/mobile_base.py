@@ -31,6 +31,7 @@ from mani_skill.agents.controllers.pd_base_vel import (
     PDBaseForwardVelControllerConfig,
 )
 from mani_skill.agents.registration import register_agent
+from mani_skill.utils.sapien_utils import compute_total_impulse, get_cpu_actor_contacts
 
 Z_TO_X = sapien.Pose(q=[np.sqrt(0.5), 0.0, -np.sqrt(0.5), 0.0])
 """Rotation taking the x axis to z (SAPIEN cylinders and revolute joints act along x)."""
@@ -175,17 +176,29 @@ class BoxFootprint:
 
 
 class ForwardVelController(PDBaseForwardVelController):
-    """ManiSkill's forward-velocity base controller with its drive targets
-    ``(v cos yaw, v sin yaw, w)`` computed directly: the same values as its batched
-    2 x 2 rotation-matrix product, in half the torch ops."""
+    """ManiSkill's forward-velocity base controller, in fewer torch ops: the action is
+    scaled by a precomputed centre and half range, the drive targets
+    ``(v cos yaw, v sin yaw, w)`` are computed without a rotation matrix, and on the CPU
+    backend they are written to PhysX's joints as floats (ManiSkill wraps each one in a
+    tensor). The targets are the same values as ManiSkill's."""
+
+    def __init__(self, *args, **kwargs):
+        super().__init__(*args, **kwargs)
+        self._centre = (self.action_space_high + self.action_space_low) * 0.5
+        self._half_range = (self.action_space_high - self.action_space_low) * 0.5
+        self._yaw_index = int(self.active_joint_indices[2])
 
     def set_action(self, action: torch.Tensor) -> None:
-        action = self._preprocess_action(action)
-        yaw, forward = self.qpos[:, 2], action[:, 0]
+        action = action.clamp(-1, 1).mul_(self._half_range).add_(self._centre)
+        yaw, forward = self.articulation.get_qpos()[:, self._yaw_index], action[:, 0]
         targets = torch.stack([forward * torch.cos(yaw), forward * torch.sin(yaw), action[:, 1]], 1)
-        self.articulation.set_joint_drive_velocity_targets(
-            targets, self.joints, self.active_joint_indices
-        )
+        if self.scene.gpu_sim_enabled:
+            self.articulation.set_joint_drive_velocity_targets(
+                targets, self.joints, self.active_joint_indices
+            )
+        else:
+            for joint, target in zip(self.joints, targets[0].tolist(), strict=True):
+                joint._objs[0].set_drive_velocity_target(target)
 
 
 class ForwardVelControllerConfig(PDBaseForwardVelControllerConfig):
@@ -228,6 +241,13 @@ class MobileBase(BaseAgent):
     def _after_init(self) -> None:
         self.base_link = self.robot.links_map["base_link"]
 
+    def set_action(self, action: torch.Tensor) -> None:
+        """Reject NaN and inf with a clear error on every backend (ManiSkill's own check
+        covers NaN, on the CPU only, through numpy), then drive the base."""
+        if not bool(torch.isfinite(action).all()):
+            raise ValueError(f"action contains NaN or inf: {action}")
+        self.controller.set_action(action)
+
     @property
     def _controller_configs(self):
         return dict(
@@ -252,8 +272,20 @@ class MobileBase(BaseAgent):
         return torch.stack([forward, qvel[:, 2]], dim=1)
 
     def contact_force(self) -> torch.Tensor:
-        """``[N]`` magnitude of the net contact force on the base link (N)."""
-        return self.base_link.get_net_contact_forces().norm(dim=-1)
+        """``[N]`` magnitude of the net contact force on the base link (N).
+
+        On the CPU backend (one env) the scene's contacts are summed with ManiSkill's helpers
+        but without its query's tensor round trips, and a scene without contacts costs one
+        PhysX call."""
+        if self.scene.gpu_sim_enabled:
+            return self.base_link.get_net_contact_forces().norm(dim=-1)
+        contacts = self.scene.px.get_contacts()
+        if not contacts:
+            return torch.zeros(1, device=self.device)
+        entity = self.base_link._bodies[0].entity
+        impulse = compute_total_impulse(get_cpu_actor_contacts(contacts, entity))
+        force = np.linalg.norm(impulse) / self.scene.timestep
+        return torch.tensor([force], dtype=torch.float32, device=self.device)
 
 
 @register_agent()

@@ -35,7 +35,7 @@ import numpy as np
 import torch
 
 import tasks  # noqa: F401  (registers the env ids)
-from tasks.lidar import cast_rays
+from tasks.lidar import SegmentPlanes, cast_rays
 from tasks.mcb_nav import MCBNavEnv
 from tasks.scenes import FAMILIES
 
@@ -161,6 +161,7 @@ def lidar_case(n: int, args) -> None:
     """Rays/s of ``cast_rays`` and of :func:`python_ray` for ``n`` envs, alternated."""
     beams, max_range = args.beams, args.lidar_range
     segments, valid = layout_segments(n, args.distinct_layouts)
+    planes = SegmentPlanes.from_rows(segments, valid)  # once per layout, as in the env
     g = torch.Generator().manual_seed(n)
     origins = (torch.rand(n, 2, generator=g) * 2 - 1) * MCBNavEnv.ARENA_HALF_SIZE
     angles = torch.rand(n, 1, generator=g) * 2 * math.pi
@@ -174,7 +175,7 @@ def lidar_case(n: int, args) -> None:
     def torch_rate() -> float:
         calls, start = 0, time.perf_counter()
         while calls < 3 or time.perf_counter() - start < args.min_time:
-            ranges["torch"] = cast_rays(origins, angles, segments, valid, max_range)
+            ranges["torch"] = cast_rays(origins, angles, planes, max_range)
             calls += 1
         return calls * rays / (time.perf_counter() - start)
 

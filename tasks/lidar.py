@@ -3,6 +3,8 @@
 SAPIEN's GPU physics has no ray cast, so ranges are computed from the padded segment
 tensor of the layouts (``[N, S, 4]`` rows ``(x0, y0, x1, y1)``, padding rows masked
 out by ``valid`` [N, S]), batched over envs, beams and segments with no Python loop.
+The rows are turned once per layout into :class:`SegmentPlanes`, the contiguous
+coordinate planes the kernels read.
 
 Two evaluation orders give bit-identical ranges (the same arithmetic per ray-segment pair):
 
@@ -25,6 +27,7 @@ A NaN origin or angle gives NaN ranges.
 from __future__ import annotations
 
 import math
+from dataclasses import dataclass
 
 import torch
 
@@ -45,37 +48,59 @@ MISS = 1e30
 """Added to the distance of a ray-segment pair that does not hit (above any range)."""
 
 
+@dataclass(frozen=True)
+class SegmentPlanes:
+    """The padded segments of the layouts as contiguous coordinate planes, built once per
+    layout by :meth:`from_rows` (strided views of the rows are several times slower to
+    compute with): ``ends`` [x | y, start | end, N, S], ``vectors`` [x | y, N, S] (end
+    less start, zero on padding rows, which are then parallel to every ray) and ``valid``
+    [N, S]."""
+
+    ends: torch.Tensor
+    vectors: torch.Tensor
+    valid: torch.Tensor
+
+    @classmethod
+    def from_rows(cls, segments: torch.Tensor, valid: torch.Tensor) -> SegmentPlanes:
+        """Planes of ``segments`` [N, S, 4] rows ``(x0, y0, x1, y1)``, ``valid`` [N, S]."""
+        n, s = segments.shape[:2]
+        ends = segments.reshape(n, s, 2, 2).permute(3, 2, 0, 1).contiguous()
+        return cls(ends, (ends[:, 1] - ends[:, 0]) * valid, valid)
+
+    @property
+    def num_segments(self) -> int:
+        return self.valid.shape[1]
+
+    def relative_to(self, points: torch.Tensor) -> torch.Tensor:
+        """Segment ends less ``points`` [N, 2], as [x | y, start | end, N, S]."""
+        return self.ends - points.T[:, None, :, None]
+
+
 def cast_rays(
-    origins: torch.Tensor,
-    angles: torch.Tensor,
-    segments: torch.Tensor,
-    valid: torch.Tensor,
-    max_range: float,
+    origins: torch.Tensor, angles: torch.Tensor, planes: SegmentPlanes, max_range: float
 ) -> torch.Tensor:
     """Ranges ``[N, B]`` of rays from ``origins`` [N, 2] at world ``angles`` [N, B]
-    against ``segments`` [N, S, 4] (``valid`` [N, S] marks real rows), clipped to
-    ``max_range``."""
+    against the segments of ``planes``, clipped to ``max_range``."""
     n, b = angles.shape
-    if origins.device.type != "cpu" or n * b * segments.shape[1] <= DENSE_MAX_PAIRS:
-        return cast_rays_dense(origins, angles, segments, valid, max_range)
-    return _cast_rays_candidates(origins, angles, segments, valid, max_range)
+    if origins.device.type != "cpu" or n * b * planes.num_segments <= DENSE_MAX_PAIRS:
+        return cast_rays_dense(origins, angles, planes, max_range)
+    return _cast_rays_candidates(origins, angles, planes, max_range)
 
 
-def cast_rays_dense(origins, angles, segments, valid, max_range) -> torch.Tensor:
+def cast_rays_dense(origins, angles, planes, max_range) -> torch.Tensor:
     """:func:`cast_rays` as one broadcast over envs x beams x segments."""
-    w, e = _relative_segments(origins, segments)
-    e = e * valid  # padding rows: zero vectors, parallel to every ray
-    wx, wy, ex, ey = (v[:, None, :] for v in (w[0, 0], w[1, 0], e[0], e[1]))  # N,1,S
+    start = planes.ends[:, 0] - origins.T[:, :, None]
+    wx, wy, ex, ey = (v[:, None, :] for v in (start[0], start[1], *planes.vectors))  # N,1,S
     dx, dy = torch.cos(angles)[..., None], torch.sin(angles)[..., None]  # N,B,1
     t = _hit_distance(dx, dy, wx, wy, ex, ey)
     return t.amin(dim=-1).clamp(max=max_range)
 
 
-def _cast_rays_candidates(origins, angles, segments, valid, max_range) -> torch.Tensor:
+def _cast_rays_candidates(origins, angles, planes, max_range) -> torch.Tensor:
     """:func:`cast_rays` over the (beam, segment) pairs whose arc test passes."""
     n, b = angles.shape
     device = angles.device
-    w, e = _relative_segments(origins, segments)
+    w, e, valid = planes.relative_to(origins), planes.vectors, planes.valid
     # uniform beams take the rounding route while the arcs' widening stays under one beam
     # spacing (B < 6,221), which the slot arithmetic below relies on
     heading = _uniform_heading(angles) if b * (ANGLE_MARGIN + UNIFORM_TOLERANCE) < TWO_PI else None
@@ -131,15 +156,6 @@ def _cast_rays_candidates(origins, angles, segments, valid, max_range) -> torch.
     ranges = torch.full((n * 4 * b,), max_range, device=device, dtype=t.dtype)
     ranges = ranges.scatter_reduce_(0, slot, t, "amin").reshape(n, 4, b).amin(dim=1)
     return ranges if heading is not None else torch.empty_like(ranges).scatter_(1, order, ranges)
-
-
-def _relative_segments(origins, segments) -> tuple[torch.Tensor, torch.Tensor]:
-    """Segment ends relative to the origin ``w`` [x | y, start | end, N, S] and segment
-    vectors ``e`` [x | y, N, S], as contiguous planes."""
-    n, s = segments.shape[:2]
-    ends = segments.reshape(n, s, 2, 2).permute(3, 2, 0, 1).contiguous()
-    e = ends[:, 1] - ends[:, 0]
-    return ends.sub_(origins.T[:, None, :, None]), e
 
 
 def _uniform_heading(angles) -> torch.Tensor | None:

@@ -18,7 +18,7 @@ from mani_skill.utils.structs.types import GPUMemoryConfig, SimConfig
 from agents import MobileBase
 
 from .geometry import Layout, prism_mesh
-from .lidar import cast_rays
+from .lidar import SegmentPlanes, cast_rays
 from .scenes import FAMILIES
 
 MAX_EPISODE_STEPS = 200
@@ -200,6 +200,7 @@ class MCBNavEnv(BaseEnv):
         self.segments, self.segment_valid = _pad(
             [lay.segments() for lay in self.layouts], 4, self.device
         )
+        self.segment_planes = SegmentPlanes.from_rows(self.segments, self.segment_valid)
         spawn, self.spawn_valid = _pad(spawn_rows, 3, self.device)
         self.spawn_xy, self.spawn_has_partner = spawn[..., :2], spawn[..., 2] > 0
         beams = torch.arange(self.num_beams, device=self.device) * (2 * torch.pi / self.num_beams)
@@ -339,7 +340,7 @@ class MCBNavEnv(BaseEnv):
         """``[N, num_beams]`` LiDAR ranges from the base centre, beam 0 straight ahead."""
         pose = self._pose2d()
         angles = pose[:, 2:3] + self.beam_angles[None]
-        return cast_rays(pose[:, :2], angles, self.segments, self.segment_valid, self.lidar_range)
+        return cast_rays(pose[:, :2], angles, self.segment_planes, self.lidar_range)
 
     def _get_obs_state_dict(self, info: dict):
         pose = self._pose2d()
@@ -363,14 +364,10 @@ class MCBNavEnv(BaseEnv):
 
 
 def _check_action(action, num_envs: int) -> None:
-    """Reject wrong-shape and non-finite actions with a clear message."""
-    tensor = torch.as_tensor(action)
-    if tensor.shape not in ((num_envs, 2), (2,)):
-        raise ValueError(
-            f"action must have shape ({num_envs}, 2) or (2,), got {tuple(tensor.shape)}"
-        )
-    if not torch.isfinite(tensor).all():
-        raise ValueError(f"action contains NaN or inf: {action}")
+    """Reject wrong-shape actions with a clear message (the agent rejects NaN and inf)."""
+    shape = tuple(torch.as_tensor(action).shape)
+    if shape not in ((num_envs, 2), (2,)):
+        raise ValueError(f"action must have shape ({num_envs}, 2) or (2,), got {shape}")
 
 
 @register_env("MCBNavUnseen-v0", max_episode_steps=MAX_EPISODE_STEPS)

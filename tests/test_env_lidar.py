@@ -16,7 +16,7 @@ import numpy as np
 import pytest
 import torch
 
-from tasks.lidar import cast_rays
+from tasks.lidar import SegmentPlanes, cast_rays
 
 ENV_IDS = ("MCBNav-v0", "MCBNavUnseen-v0")
 
@@ -34,7 +34,8 @@ def cast(origins, angles, segments, valid=None, max_range=4.0):
         valid = torch.ones(segments.shape[:2], dtype=torch.bool)
     origins = torch.as_tensor(origins, dtype=torch.float32).reshape(-1, 2)
     angles = torch.as_tensor(angles, dtype=torch.float32).reshape(len(origins), -1)
-    out = cast_rays(origins, angles, segments, torch.as_tensor(valid), max_range)
+    planes = SegmentPlanes.from_rows(segments, torch.as_tensor(valid))
+    out = cast_rays(origins, angles, planes, max_range)
     assert out.shape == angles.shape and out.dtype == torch.float32
     assert torch.isfinite(out).all()
     return out

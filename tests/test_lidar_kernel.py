@@ -28,10 +28,15 @@ def batch(num_envs: int, seed: int, num_beams: int = 36, distinct: int = 64):
     return origins, angles, segments, valid
 
 
+def planes(segments, valid):
+    return lidar.SegmentPlanes.from_rows(segments, valid)
+
+
 def test_candidate_pairs_equal_the_dense_broadcast():
     for seed in range(3):
-        args = batch(64, seed)
-        assert 64 * 36 * args[2].shape[1] > lidar.DENSE_MAX_PAIRS  # cast_rays takes candidates
+        origins, angles, segments, valid = batch(64, seed)
+        args = origins, angles, planes(segments, valid)
+        assert 64 * 36 * segments.shape[1] > lidar.DENSE_MAX_PAIRS  # cast_rays takes candidates
         dense = lidar.cast_rays_dense(*args, max_range=4.0)
         assert torch.equal(lidar.cast_rays(*args, max_range=4.0), dense)
         assert (dense < 4.0).float().mean() > 0.3  # a meaningful share of beams hit
@@ -55,8 +60,8 @@ def test_uniform_and_sorted_beams_equal_the_dense_broadcast(num_envs, num_beams,
     else:
         angles = (torch.rand(num_envs, num_beams, generator=g) * 4 - 2) * np.pi
         assert lidar._uniform_heading(angles) is None or num_beams == 1
-    dense = lidar.cast_rays_dense(origins, angles, segments, valid, 4.0)
-    candidates = lidar._cast_rays_candidates(origins, angles, segments, valid, 4.0)
+    dense = lidar.cast_rays_dense(origins, angles, planes(segments, valid), 4.0)
+    candidates = lidar._cast_rays_candidates(origins, angles, planes(segments, valid), 4.0)
     assert torch.equal(candidates, dense)
 
 
