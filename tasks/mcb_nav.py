@@ -297,11 +297,12 @@ class MCBNavEnv(BaseEnv):
         distance = torch.linalg.vector_norm(self.goal - pose[:, :2], dim=-1)
         collision = self._collision(self._gap(pose))
         self.collision_count = self.collision_count + collision
+        exhausted = collision & (self.collision_count >= self.collision_budget)
         self._events = dict(
             success=(distance < self.GOAL_RADIUS) & ~collision,
             collision=collision,
-            local_termination=collision & (self.collision_count < self.collision_budget),
-            budget_exhausted=collision & (self.collision_count >= self.collision_budget),
+            local_termination=collision ^ exhausted,  # exhausted only where collision
+            budget_exhausted=exhausted,
             progress=self.goal_distance - distance,
         )
         self.goal_distance = distance
@@ -319,7 +320,7 @@ class MCBNavEnv(BaseEnv):
         a host sync).
         """
         overlap = gap < -self.PENETRATION_TOLERANCE
-        if not self.gpu_sim_enabled and bool(gap.min() > self._contact_margin):
+        if not self.gpu_sim_enabled and gap.min().item() > self._contact_margin:
             return overlap
         return overlap | (self.agent.contact_force() > self.CONTACT_FORCE_THRESHOLD)
 
