@@ -180,7 +180,8 @@ class ForwardVelController(PDBaseForwardVelController):
     scaled by a precomputed centre and half range, the drive targets
     ``(v cos yaw, v sin yaw, w)`` are computed without a rotation matrix, and on the CPU
     backend they are written to PhysX's joints as floats (ManiSkill wraps each one in a
-    tensor). The targets are the same values as ManiSkill's."""
+    tensor). The targets are the same values as ManiSkill's for its normalised actions
+    (``normalize_action``, the default that :class:`MobileBase` keeps)."""
 
     def __init__(self, *args, **kwargs):
         super().__init__(*args, **kwargs)
@@ -189,6 +190,10 @@ class ForwardVelController(PDBaseForwardVelController):
         self._yaw_index = int(self.active_joint_indices[2])
 
     def set_action(self, action: torch.Tensor) -> None:
+        if action.shape != (self.scene.num_envs, 2):
+            raise ValueError(
+                f"expected actions of shape ({self.scene.num_envs}, 2), got {action.shape}"
+            )
         action = action.clamp(-1, 1).mul_(self._half_range).add_(self._centre)
         yaw, forward = self.articulation.get_qpos()[:, self._yaw_index], action[:, 0]
         targets = torch.stack([forward * torch.cos(yaw), forward * torch.sin(yaw), action[:, 1]], 1)

@@ -55,3 +55,8 @@ def test_contact_force_equals_maniskills_query(nav, env):
 def test_agent_rejects_non_finite_actions(env, bad):
     with pytest.raises(ValueError, match="NaN or inf"):
         env.unwrapped.agent.set_action(torch.tensor([[0.5, bad]]))
+
+
+def test_controller_rejects_wrong_shapes(env):
+    with pytest.raises(ValueError, match=r"shape \(1, 2\)"):
+        env.unwrapped.agent.controller.set_action(torch.zeros(2, 2))
