@@ -185,6 +185,8 @@ class ForwardVelController(PDBaseForwardVelController):
 
     def __init__(self, *args, **kwargs):
         super().__init__(*args, **kwargs)
+        if not self._normalize_action:
+            raise ValueError("ForwardVelController needs normalize_action=True")
         self._centre = (self.action_space_high + self.action_space_low) * 0.5
         self._half_range = (self.action_space_high - self.action_space_low) * 0.5
         self._yaw_index = int(self.active_joint_indices[2])
@@ -194,7 +196,7 @@ class ForwardVelController(PDBaseForwardVelController):
             raise ValueError(
                 f"expected actions of shape ({self.scene.num_envs}, 2), got {action.shape}"
             )
-        action = action.clamp(-1, 1).mul_(self._half_range).add_(self._centre)
+        action = action.clamp(-1, 1).mul(self._half_range).add_(self._centre)  # ints: float
         yaw, forward = self.articulation.get_qpos()[:, self._yaw_index], action[:, 0]
         targets = torch.stack([forward * torch.cos(yaw), forward * torch.sin(yaw), action[:, 1]], 1)
         if self.scene.gpu_sim_enabled:
@@ -289,8 +291,8 @@ class MobileBase(BaseAgent):
             return torch.zeros(1, device=self.device)
         entity = self.base_link._bodies[0].entity
         impulse = compute_total_impulse(get_cpu_actor_contacts(contacts, entity))
-        force = np.linalg.norm(impulse) / self.scene.timestep
-        return torch.tensor([force], dtype=torch.float32, device=self.device)
+        impulse = torch.tensor(impulse, dtype=torch.float32, device=self.device)[None]
+        return (impulse / self.scene.timestep).norm(dim=-1)  # ManiSkill's float32 rounding
 
 
 @register_agent()

@@ -48,7 +48,7 @@ MISS = 1e30
 """Added to the distance of a ray-segment pair that does not hit (above any range)."""
 
 
-@dataclass(frozen=True)
+@dataclass(frozen=True, eq=False)
 class SegmentPlanes:
     """The padded segments of the layouts as contiguous coordinate planes, built once per
     layout by :meth:`from_rows` (strided views of the rows are several times slower to

@@ -365,7 +365,8 @@ class MCBNavEnv(BaseEnv):
 
 
 def _check_action(action, num_envs: int) -> None:
-    """Reject wrong-shape actions with a clear message (the agent rejects NaN and inf)."""
+    """Reject wrong-shape actions with a clear message. The agent rejects NaN and inf, after
+    ManiSkill's cast to float32 (so finite float64 values beyond its range count as inf)."""
     shape = tuple(torch.as_tensor(action).shape)
     if shape not in ((num_envs, 2), (2,)):
         raise ValueError(f"action must have shape ({num_envs}, 2) or (2,), got {shape}")

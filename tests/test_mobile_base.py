@@ -4,6 +4,7 @@ from __future__ import annotations
 
 import math
 
+import numpy as np
 import pytest
 import torch
 from mani_skill.agents.controllers.pd_base_vel import PDBaseForwardVelController
@@ -32,7 +33,7 @@ def test_drive_targets_equal_maniskills_forward_velocity_controller(nav, env):
             controller.set_action(action)
             ours = drive_targets(u)
             PDBaseForwardVelController.set_action(controller, action)
-            torch.testing.assert_close(ours, drive_targets(u), rtol=0, atol=1e-6)
+            assert torch.equal(ours, drive_targets(u))  # -0.0 == 0.0 included
     assert drive_targets(u).abs().max() > 0.1  # the targets are not trivially zero
 
 
@@ -46,7 +47,7 @@ def test_contact_force_equals_maniskills_query(nav, env):
         reference = u.agent.base_link.get_net_contact_forces().norm(dim=-1)
         ours = u.agent.contact_force()
         assert ours.shape == (1,) and ours.dtype == torch.float32
-        torch.testing.assert_close(ours, reference, rtol=1e-5, atol=1e-5)
+        assert torch.equal(ours, reference)
         forces.append(ours.item())
     assert forces[0] == 0.0 and max(forces) > u.CONTACT_FORCE_THRESHOLD  # clear, then pushing
 
@@ -60,3 +61,13 @@ def test_agent_rejects_non_finite_actions(env, bad):
 def test_controller_rejects_wrong_shapes(env):
     with pytest.raises(ValueError, match=r"shape \(1, 2\)"):
         env.unwrapped.agent.controller.set_action(torch.zeros(2, 2))
+
+
+def test_integer_actions_drive_like_floats(nav, env):
+    u = env.unwrapped
+    nav.place(env, 0.0, 0.0, 0.3)
+    u.agent.set_action(torch.tensor([[1.0, -1.0]]))
+    floats = drive_targets(u)
+    u.agent.set_action(torch.tensor([[1, -1]]))
+    assert torch.equal(drive_targets(u), floats) and floats.abs().max() > 0.1
+    env.step(np.array([[1, 0]]))  # through the env as well
