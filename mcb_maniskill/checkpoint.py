@@ -29,6 +29,12 @@ def make_agent(obs_dim: int, num_beams: int, cfg: TrainConfig, device: torch.dev
     return SAC(obs_dim, 2, num_beams, cfg.lidar_range, cfg.sac, device)
 
 
+def stored_config(state: dict) -> TrainConfig:
+    """The resolved config of the run that wrote the checkpoint ``state``; fields that the
+    file predates take their defaults."""
+    return OmegaConf.to_object(OmegaConf.merge(OmegaConf.structured(TrainConfig), state["config"]))
+
+
 def load_policy(path: Path, device: torch.device | str = "cpu") -> tuple[SAC, TrainConfig]:
     """The agent and config stored in a training checkpoint (``checkpoint.pt`` or a policy
     snapshot); raises a clear error for a missing or unreadable file."""
@@ -37,9 +43,7 @@ def load_policy(path: Path, device: torch.device | str = "cpu") -> tuple[SAC, Tr
         raise FileNotFoundError(f"checkpoint not found: {path}")
     try:
         state = torch.load(path, map_location=device, weights_only=False)
-        cfg = OmegaConf.to_object(
-            OmegaConf.merge(OmegaConf.structured(TrainConfig), state["config"])
-        )
+        cfg = stored_config(state)
         agent = make_agent(state["obs_dim"], cfg.num_beams, cfg, torch.device(device))
         agent.load_state_dict(state["agent"])
     except (pickle.UnpicklingError, KeyError, TypeError, RuntimeError, EOFError, ValueError) as err:

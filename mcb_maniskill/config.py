@@ -4,6 +4,7 @@ from __future__ import annotations
 
 import math
 from dataclasses import dataclass, field
+from typing import Any
 
 from .sac import SACConfig
 
@@ -56,6 +57,13 @@ class TrainConfig:
     record_eval_episodes: int = 0
     record_train_episodes: int = 0
     sac: SACConfig = field(default_factory=SACConfig)
+
+    def env_kwargs(self) -> dict[str, Any]:
+        """Task kwargs that the training and the evaluation envs share: the layouts and
+        the LiDAR (the policy's input size and range)."""
+        return dict(
+            layout_seed=self.layout_seed, num_beams=self.num_beams, lidar_range=self.lidar_range
+        )
 
 
 def resolve(cfg: TrainConfig) -> TrainConfig:

@@ -43,14 +43,15 @@ class EvalMetrics:
 
 
 class Evaluator:
-    """Runs the strict protocol on one CPU env per env id, kept for the whole run."""
+    """Runs the strict protocol on one CPU env per env id, kept for the whole run;
+    ``env_kwargs`` go to the task (``layout_seed``, ``num_beams``, ``lidar_range``: those of
+    the policy's training run)."""
 
-    def __init__(self, env_ids: list[str], episodes: int, seed: int, layout_seed: int = 0):
+    def __init__(self, env_ids: list[str], episodes: int, seed: int, **env_kwargs):
         self.episodes = episodes
         self.seed = seed
         self.envs = {
-            env_id: make_single_env(env_id, collision_budget=1, layout_seed=layout_seed)
-            for env_id in env_ids
+            env_id: make_single_env(env_id, collision_budget=1, **env_kwargs) for env_id in env_ids
         }
 
     def evaluate(
@@ -116,8 +117,10 @@ def evaluate_checkpoint(cfg: EvalConfig, out_dir: Path) -> dict[str, float]:
     out_dir = writable_dir(Path(out_dir))
     device = torch.device(cfg.device)
     agent, train_cfg = load_policy(Path(cfg.checkpoint), device)
-    layout_seed = train_cfg.layout_seed if cfg.layout_seed is None else cfg.layout_seed
-    evaluator = Evaluator([cfg.env_id], cfg.episodes, cfg.seed, layout_seed)
+    env_kwargs = train_cfg.env_kwargs()
+    if cfg.layout_seed is not None:
+        env_kwargs["layout_seed"] = cfg.layout_seed
+    evaluator = Evaluator([cfg.env_id], cfg.episodes, cfg.seed, **env_kwargs)
     try:
         metrics = evaluator.evaluate(
             lambda o: agent.act(o, deterministic=True),

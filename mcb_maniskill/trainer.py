@@ -14,6 +14,7 @@ resumed from the checkpoint continues exactly like an uninterrupted one.
 
 from __future__ import annotations
 
+import contextlib
 import csv
 import json
 import logging
@@ -26,7 +27,7 @@ from omegaconf import OmegaConf
 from torch.utils.tensorboard import SummaryWriter
 from tqdm import tqdm
 
-from .checkpoint import CHECKPOINT, atomic_write, make_agent
+from .checkpoint import CHECKPOINT, atomic_write, make_agent, stored_config
 from .config import TrainConfig, resolve
 from .episode_recording import SubEnvRecorder
 from .evaluation import Evaluator
@@ -49,68 +50,72 @@ def write_eval_csv(path: Path, rows: list[dict[str, Any]]) -> None:
     atomic_write(path, write)
 
 
+RESUME_MAY_CHANGE = frozenset(
+    {
+        "resume",
+        "total_steps",
+        "log_every",
+        "torch_threads",
+        "record_eval_episodes",
+        "record_train_episodes",
+    }
+)
+"""Config fields a resumed run may change (its length, logging and recordings); every other
+field must be the checkpoint's, or the resumed run would not continue the same run."""
+
+
 def train(cfg: TrainConfig, run_dir: Path) -> list[dict[str, Any]]:
     """Train one run into ``run_dir``; returns the rows of ``eval.csv``."""
     cfg = resolve(cfg)
     run_dir = Path(run_dir)
     run_dir.mkdir(parents=True, exist_ok=True)
-    ckpt_path = run_dir / CHECKPOINT
-    if cfg.resume and not ckpt_path.is_file():
-        raise FileNotFoundError(f"resume=true but no checkpoint at {ckpt_path}")
-    if not cfg.resume and ckpt_path.is_file():
-        raise FileExistsError(
-            f"{run_dir} already holds a run; pass resume=true to continue it, or choose "
-            "another directory with hydra.run.dir=..."
-        )
+    state = _resume_state(cfg, run_dir / CHECKPOINT)
     (run_dir / "config.yaml").write_text(OmegaConf.to_yaml(OmegaConf.structured(cfg)))
     torch.set_num_threads(cfg.torch_threads)
     torch.manual_seed(cfg.seed)
     device = torch.device(cfg.device)
 
-    envs = make_vec_env(
-        cfg.env_id,
-        cfg.num_envs,
-        cfg.sim_backend,
-        collision_budget=cfg.collision_budget,
-        layout_seed=cfg.layout_seed,
-        num_beams=cfg.num_beams,
-        lidar_range=cfg.lidar_range,
-    )
-    n = envs.num_envs
-    agent = make_agent(envs.obs_dim, cfg.num_beams, cfg, device)
-    buffer = ReplayBuffer(cfg.buffer_size, envs.obs_dim, 2, device)
-    builder = TransitionBuilder(n, device, cfg.pf_tau_deg)
-    rng = torch.Generator(device=device)
-    rng.manual_seed(cfg.seed)
-    evaluator = Evaluator(cfg.eval_env_ids, cfg.eval_episodes, cfg.eval_seed, cfg.layout_seed)
-    step, eval_rows = 0, []
-    if cfg.resume:
-        state = torch.load(ckpt_path, map_location=device, weights_only=False)
-        if state["obs_dim"] != envs.obs_dim or state["num_envs"] != n:
-            raise ValueError(
-                f"checkpoint {ckpt_path} has obs_dim={state['obs_dim']}, "
-                f"num_envs={state['num_envs']}; "
-                f"this run has obs_dim={envs.obs_dim}, num_envs={n}"
-            )
-        agent.load_state_dict(state["agent"])
-        buffer.load_state_dict(state["buffer"])
-        builder.load_state_dict(state["builder"])
-        rng.set_state(state["rng"])
-        torch.set_rng_state(state["torch_rng"])
-        if state["cuda_rng"] is not None:
-            torch.cuda.set_rng_state_all(state["cuda_rng"])
-        step, eval_rows = state["step"], state["eval_rows"]
-        log.info("resumed %s at step %d", run_dir, step)
+    with contextlib.ExitStack() as cleanup:  # closes whatever was built, also on errors
+        envs = make_vec_env(
+            cfg.env_id,
+            cfg.num_envs,
+            cfg.sim_backend,
+            collision_budget=cfg.collision_budget,
+            **cfg.env_kwargs(),
+        )
+        cleanup.callback(envs.close)
+        n = envs.num_envs
+        agent = make_agent(envs.obs_dim, cfg.num_beams, cfg, device)
+        buffer = ReplayBuffer(cfg.buffer_size, envs.obs_dim, 2, device)
+        builder = TransitionBuilder(n, device, cfg.pf_tau_deg)
+        rng = torch.Generator(device=device)
+        rng.manual_seed(cfg.seed)
+        evaluator = Evaluator(
+            cfg.eval_env_ids, cfg.eval_episodes, cfg.eval_seed, **cfg.env_kwargs()
+        )
+        cleanup.callback(evaluator.close)
+        step, eval_rows = 0, []
+        if state is not None:
+            agent.load_state_dict(state["agent"])
+            buffer.load_state_dict(state["buffer"])
+            builder.load_state_dict(state["builder"])
+            rng.set_state(state["rng"])
+            torch.set_rng_state(state["torch_rng"])
+            if state["cuda_rng"] is not None:
+                torch.cuda.set_rng_state_all(state["cuda_rng"])
+            step, eval_rows = state["step"], state["eval_rows"]
+            log.info("resumed %s at step %d", run_dir, step)
 
-    writer = SummaryWriter(str(run_dir / "tb"), purge_step=step if cfg.resume else None)
-    episode_return = torch.zeros(n, device=device)
-    episode_collisions = torch.zeros(n, device=device)
-    finished = torch.zeros(3, device=device)  # episodes, return sum, collision sum
-    obs = envs.reset(seed=cfg.seed * 1_000_003 + step).to(device)
-    recorder = _TrainingRecorder(envs, run_dir, cfg.record_train_episodes, step)
-    bar = tqdm(total=cfg.total_steps, initial=step, unit="step", disable=None, desc=cfg.method)
-    postfix: dict[str, str] = {}  # progress-bar fields: last SR, collisions per episode
-    try:
+        writer = SummaryWriter(str(run_dir / "tb"), purge_step=step if cfg.resume else None)
+        cleanup.callback(writer.close)
+        episode_return = torch.zeros(n, device=device)
+        episode_collisions = torch.zeros(n, device=device)
+        finished = torch.zeros(3, device=device)  # episodes, return sum, collision sum
+        obs = envs.reset(seed=cfg.seed * 1_000_003 + step).to(device)
+        recorder = _TrainingRecorder(envs, run_dir, cfg.record_train_episodes, step)
+        bar = tqdm(total=cfg.total_steps, initial=step, unit="step", disable=None, desc=cfg.method)
+        cleanup.callback(bar.close)
+        postfix: dict[str, str] = {}  # progress-bar fields: last SR, collisions per episode
         while step < cfg.total_steps:
             for _ in range(cfg.steps_per_epoch):
                 if step < cfg.learning_starts:
@@ -152,12 +157,42 @@ def train(cfg: TrainConfig, run_dir: Path) -> list[dict[str, Any]]:
                 )
                 obs = envs.reset(seed=cfg.seed * 1_000_003 + step).to(device)
                 recorder = _TrainingRecorder(envs, run_dir, cfg.record_train_episodes, step)
-    finally:
-        bar.close()
-        writer.close()
-        evaluator.close()
-        envs.close()
     return eval_rows
+
+
+def _resume_state(cfg: TrainConfig, ckpt_path: Path) -> dict[str, Any] | None:
+    """The checkpoint to continue from with ``resume=true``, once it is known to be this
+    run's (fields outside :data:`RESUME_MAY_CHANGE` equal); None for a new run."""
+    if not cfg.resume:
+        if ckpt_path.is_file():
+            raise FileExistsError(
+                f"{ckpt_path.parent} already holds a run; pass resume=true to continue it, or "
+                "choose another directory with hydra.run.dir=..."
+            )
+        return None
+    if not ckpt_path.is_file():
+        raise FileNotFoundError(f"resume=true but no checkpoint at {ckpt_path}")
+    state = torch.load(ckpt_path, map_location=cfg.device, weights_only=False)
+    stored, current = (_flat_config(c) for c in (stored_config(state), cfg))
+    changed = [
+        f"{key}: {stored.get(key)!r} -> {value!r}"
+        for key, value in current.items()
+        if key not in RESUME_MAY_CHANGE and stored.get(key) != value
+    ]
+    if changed:
+        raise ValueError(
+            f"checkpoint {ckpt_path} is a run with other settings ({'; '.join(changed)}); a "
+            f"resumed run may change only {sorted(RESUME_MAY_CHANGE)}: start a new run in "
+            "another directory with hydra.run.dir=..."
+        )
+    return state
+
+
+def _flat_config(cfg: TrainConfig) -> dict[str, Any]:
+    """``cfg`` as ``{"seed": 0, ..., "sac.gamma": 0.99, ...}``."""
+    fields = OmegaConf.to_container(OmegaConf.structured(cfg))
+    sac = fields.pop("sac")
+    return {**fields, **{f"sac.{key}": value for key, value in sac.items()}}
 
 
 class _TrainingRecorder:

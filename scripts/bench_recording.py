@@ -26,8 +26,10 @@ def main() -> None:
     parser.add_argument("--checkpoint", type=Path, default=None)
     args = parser.parse_args()
 
+    env_kwargs = {}
     if args.checkpoint is not None:
-        agent, _ = load_policy(args.checkpoint)
+        agent, train_cfg = load_policy(args.checkpoint)
+        env_kwargs = train_cfg.env_kwargs()
 
         def policy(obs: torch.Tensor) -> torch.Tensor:
             return agent.act(obs, deterministic=True)
@@ -38,7 +40,7 @@ def main() -> None:
         def policy(obs: torch.Tensor) -> torch.Tensor:  # a fixed, cheap, deterministic policy
             return torch.tanh(obs @ weights.T)
 
-    evaluator = Evaluator([args.env_id], args.episodes, seed=0)
+    evaluator = Evaluator([args.env_id], args.episodes, seed=0, **env_kwargs)
     times = {"plain": [], "recorded": []}
     with tempfile.TemporaryDirectory() as tmp:
         for repeat in range(args.repeats):

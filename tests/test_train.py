@@ -5,6 +5,7 @@ from __future__ import annotations
 import csv
 import json
 import math
+import multiprocessing
 import subprocess
 import sys
 from pathlib import Path
@@ -16,7 +17,8 @@ from hydra.errors import ConfigCompositionException
 from omegaconf import OmegaConf
 
 from mcb_maniskill.checkpoint import CHECKPOINT, load_policy
-from mcb_maniskill.config import TrainConfig, resolve
+from mcb_maniskill.config import EvalConfig, TrainConfig, resolve
+from mcb_maniskill.evaluation import Evaluator, evaluate_checkpoint
 from mcb_maniskill.hydra_app import CONFIG_MODULE, register_schema, to_object
 from mcb_maniskill.trainer import train
 
@@ -149,13 +151,42 @@ def test_resume_errors(tmp_path, full_run):
     with pytest.raises(FileExistsError, match="resume=true"):
         train(compose_cfg(), full_run)  # never overwrite a finished run
     (tmp_path / CHECKPOINT).write_bytes((full_run / CHECKPOINT).read_bytes())
-    with pytest.raises(ValueError, match="obs_dim"):
+    with pytest.raises(ValueError, match="num_beams: 36 -> 24"):
         train(compose_cfg("resume=true", "num_beams=24"), tmp_path)
+    changed = ("method=custom", "collision_budget=5", "pf_tau_deg=10", "sac.gamma=0.9")
+    with pytest.raises(ValueError, match="collision_budget: 2 -> 5.*pf_tau_deg: 3.0 -> 10.0"):
+        train(compose_cfg("resume=true", *changed), tmp_path)
+    with pytest.raises(ValueError, match="sac.gamma: 0.99 -> 0.9"):
+        train(compose_cfg("resume=true", *changed), tmp_path)
+    assert not (tmp_path / "config.yaml").exists()  # nothing written for a refused resume
     with pytest.raises(FileNotFoundError):
         load_policy(tmp_path / "missing.pt")
     (tmp_path / "corrupt.pt").write_bytes(b"not a checkpoint")
     with pytest.raises(ValueError, match="not a valid"):
         load_policy(tmp_path / "corrupt.pt")
+
+
+def test_a_bad_recording_setting_closes_what_was_built(tmp_path):
+    with pytest.raises(ValueError, match="cannot record"):
+        train(compose_cfg("num_envs=2", "record_train_episodes=1"), tmp_path)
+    assert not multiprocessing.active_children()  # the env workers were shut down
+
+
+def test_evaluation_uses_the_training_lidar(tmp_path):
+    """Evaluation envs take the run's beams and range: a 12-beam, 2 m policy (16 inputs)
+    is evaluated during training and from its checkpoint."""
+    lidar = ("num_beams=12", "lidar_range=2.0")
+    short = ("total_steps=300", "eval_env_ids=[MCBNav-v0]", "eval_episodes=1")
+    cfg = compose_cfg(*lidar, *short)
+    assert [r["step"] for r in train(cfg, tmp_path)] == [300]
+    result = evaluate_checkpoint(
+        EvalConfig(checkpoint=str(tmp_path / CHECKPOINT), episodes=1), tmp_path / "eval"
+    )
+    assert 0.0 <= result["sr"] <= 1.0
+    evaluator = Evaluator(["MCBNav-v0"], 1, 0, **cfg.env_kwargs())
+    obs, _ = evaluator.envs["MCBNav-v0"].reset(seed=0)
+    evaluator.close()
+    assert obs.shape == (1, 16) and obs[0, :12].max() <= 2.0
 
 
 def test_consecutive_sweep_runs_in_one_process_match_a_run_alone(full_run, tmp_path):
