@@ -39,17 +39,6 @@ log = logging.getLogger(__name__)
 
 EVAL_COLUMNS = ["step", "env_id", "sr", "av", "ael", "ans"]
 
-
-def write_eval_csv(path: Path, rows: list[dict[str, Any]]) -> None:
-    def write(tmp: Path) -> None:
-        with tmp.open("w", newline="") as f:
-            writer = csv.DictWriter(f, fieldnames=EVAL_COLUMNS)
-            writer.writeheader()
-            writer.writerows(rows)
-
-    atomic_write(path, write)
-
-
 RESUME_MAY_CHANGE = frozenset(
     {
         "resume",
@@ -62,6 +51,16 @@ RESUME_MAY_CHANGE = frozenset(
 )
 """Config fields a resumed run may change (its length, logging and recordings); every other
 field must be the checkpoint's, or the resumed run would not continue the same run."""
+
+
+def write_eval_csv(path: Path, rows: list[dict[str, Any]]) -> None:
+    def write(tmp: Path) -> None:
+        with tmp.open("w", newline="") as f:
+            writer = csv.DictWriter(f, fieldnames=EVAL_COLUMNS)
+            writer.writeheader()
+            writer.writerows(rows)
+
+    atomic_write(path, write)
 
 
 def train(cfg: TrainConfig, run_dir: Path) -> list[dict[str, Any]]:
