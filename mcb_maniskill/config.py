@@ -6,6 +6,9 @@ import math
 from dataclasses import dataclass, field
 from typing import Any
 
+import torch
+from omegaconf import DictConfig, OmegaConf
+
 from .sac import SACConfig
 
 METHODS: dict[str, tuple[int, float | None]] = {
@@ -16,6 +19,20 @@ METHODS: dict[str, tuple[int, float | None]] = {
 """Method presets: name -> (collision budget K, pose-filter threshold tau in degrees)."""
 
 ENV_IDS = ("MCBNav-v0", "MCBNavUnseen-v0")
+
+LENGTH_AND_LOGGING_FIELDS = frozenset(
+    {
+        "resume",
+        "total_steps",
+        "log_every",
+        "torch_threads",
+        "record_eval_episodes",
+        "record_train_episodes",
+    }
+)
+""":class:`TrainConfig` fields that set how long a run goes and what it logs or records,
+not what it learns from: a resumed run may change them (every other field must be the
+checkpoint's), and a report compares runs that differ in them."""
 
 
 @dataclass
@@ -66,6 +83,21 @@ class TrainConfig:
         )
 
 
+def flat_fields(cfg: TrainConfig | DictConfig) -> dict[str, Any]:
+    """A config's values by dotted name: ``{"seed": 0, ..., "sac.gamma": 0.99, ...}``."""
+
+    def flatten(node: dict[str, Any], prefix: str) -> dict[str, Any]:
+        out: dict[str, Any] = {}
+        for key, value in node.items():
+            if isinstance(value, dict):
+                out.update(flatten(value, f"{prefix}{key}."))
+            else:
+                out[f"{prefix}{key}"] = value
+        return out
+
+    return flatten(OmegaConf.to_container(OmegaConf.structured(cfg), resolve=True), "")
+
+
 def resolve(cfg: TrainConfig) -> TrainConfig:
     """Fill K and tau from the method preset and reject bad input before any work starts."""
     if cfg.method == "custom":
@@ -110,7 +142,20 @@ def resolve(cfg: TrainConfig) -> TrainConfig:
         )
     if cfg.record_eval_episodes < 0 or cfg.record_train_episodes < 0:
         raise ValueError("record_eval_episodes and record_train_episodes must be >= 0")
+    check_device(cfg.device)
+    if cfg.sim_backend in ("physx_cuda", "gpu", "cuda") and not torch.cuda.is_available():
+        raise ValueError(f"sim_backend={cfg.sim_backend} needs CUDA, which is not available here")
     return cfg
+
+
+def check_device(device: str) -> None:
+    """Reject a device that torch does not know, or CUDA where none is available."""
+    try:
+        kind = torch.device(device).type
+    except RuntimeError as err:
+        raise ValueError(f"unknown device {device!r}: {err}") from err
+    if kind == "cuda" and not torch.cuda.is_available():
+        raise ValueError(f"device={device} needs CUDA, which is not available here; use device=cpu")
 
 
 @dataclass
@@ -124,7 +169,7 @@ class EvalConfig:
     checkpoint: str = "???"
     env_id: str = "MCBNav-v0"
     episodes: int = 50
-    seed: int = 10_000
+    seed: int | None = None  # null: the first task seed of the run's own evaluations
     layout_seed: int | None = None  # null: the checkpoint's training layout seed
     record: int = 0
     device: str = "cpu"
@@ -138,4 +183,5 @@ def check_eval(cfg: EvalConfig) -> EvalConfig:
         raise ValueError(f"episodes must be >= 1, got {cfg.episodes}")
     if not 0 <= cfg.record <= cfg.episodes:
         raise ValueError(f"record must be in [0, episodes={cfg.episodes}], got {cfg.record}")
+    check_device(cfg.device)
     return cfg

@@ -120,7 +120,8 @@ def evaluate_checkpoint(cfg: EvalConfig, out_dir: Path) -> dict[str, float]:
     env_kwargs = train_cfg.env_kwargs()
     if cfg.layout_seed is not None:
         env_kwargs["layout_seed"] = cfg.layout_seed
-    evaluator = Evaluator([cfg.env_id], cfg.episodes, cfg.seed, **env_kwargs)
+    seed = train_cfg.eval_seed if cfg.seed is None else cfg.seed
+    evaluator = Evaluator([cfg.env_id], cfg.episodes, seed, **env_kwargs)
     try:
         metrics = evaluator.evaluate(
             lambda o: agent.act(o, deterministic=True),
@@ -134,6 +135,7 @@ def evaluate_checkpoint(cfg: EvalConfig, out_dir: Path) -> dict[str, float]:
         checkpoint=str(cfg.checkpoint),
         env_id=cfg.env_id,
         episodes=cfg.episodes,
+        seed=seed,
         **metrics.as_dict(),
     )
     atomic_write(out_dir / "metrics.json", lambda p: p.write_text(json.dumps(result, indent=2)))

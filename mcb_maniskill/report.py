@@ -24,9 +24,12 @@ from dataclasses import dataclass
 from pathlib import Path
 
 import numpy as np
+import yaml
 from matplotlib.figure import Figure
 from matplotlib.ticker import NullLocator
 from omegaconf import DictConfig, OmegaConf
+
+from .config import LENGTH_AND_LOGGING_FIELDS, flat_fields
 
 logger = logging.getLogger(__name__)
 
@@ -42,6 +45,9 @@ REPLAY_KEYS = (
     "stored_collision_ratio",
 )
 _SR_EPS = 1e-9  # SR values are ratios of small integers; absorb float round-off
+METHOD_FIELDS = frozenset({"method", "collision_budget", "pf_tau_deg", "seed"})
+"""Config fields that tell the runs of one report apart; the others (but for run length and
+logging) are the common training setting that the report's methods are compared under."""
 
 
 class ReportError(Exception):
@@ -91,6 +97,7 @@ class Run:
     tau: float | None
     curves: dict[str, Curve]
     replay: dict[str, float] | None
+    setting: tuple[tuple[str, str], ...] = ()  # the config fields outside METHOD_FIELDS
 
 
 @dataclass(frozen=True)
@@ -198,6 +205,12 @@ def load_run(run_dir: Path) -> Run:
         final = int(cfg.total_steps) // every * every  # the trainer's last evaluation step
         if last < final:
             raise ReportError(f"unfinished: last evaluation at step {last} of {final}")
+    ignored = METHOD_FIELDS | LENGTH_AND_LOGGING_FIELDS
+    setting = tuple(
+        (key, json.dumps(value))
+        for key, value in sorted(flat_fields(cfg).items())
+        if key not in ignored
+    )
     return Run(
         path=run_dir,
         method=method_label(str(cfg.method), budget, tau),
@@ -206,13 +219,19 @@ def load_run(run_dir: Path) -> Run:
         tau=tau,
         curves=curves,
         replay=replay,
+        setting=setting,
     )
 
 
 def load_runs(sweep_dir: Path) -> list[Run]:
-    """All runs at any depth below ``sweep_dir``; unreadable runs are skipped with a warning."""
+    """All runs at any depth below ``sweep_dir``; unreadable runs are skipped with a warning.
+
+    Raises :class:`ReportError` unless the runs are comparable: the same training setting
+    (config fields outside :data:`METHOD_FIELDS`, run length and logging) and each method and
+    seed once, so that no mean mixes training envs or counts a run twice."""
     if not sweep_dir.is_dir():
-        raise ReportError(f"sweep directory {sweep_dir} does not exist")
+        what = "is not a directory" if sweep_dir.exists() else "does not exist"
+        raise ReportError(f"sweep directory {sweep_dir} {what}")
     run_dirs = sorted(p.parent for p in sweep_dir.rglob("eval.csv"))
     if not run_dirs:
         raise ReportError(f"no run found under {sweep_dir} (no eval.csv)")
@@ -220,12 +239,32 @@ def load_runs(sweep_dir: Path) -> list[Run]:
     for run_dir in run_dirs:
         try:
             runs.append(load_run(run_dir))
-        except ReportError as err:
+        except (ReportError, OSError, ValueError, TypeError, yaml.YAMLError) as err:
             logger.warning("skipping %s: %s", run_dir, err)
     if not runs:
         raise ReportError(f"no readable run under {sweep_dir}")
+    _check_comparable(runs)
     logger.info("loaded %d runs from %s", len(runs), sweep_dir)
     return runs
+
+
+def _check_comparable(runs: Sequence[Run]) -> None:
+    settings = [dict(s) for s in _group(runs, lambda r: r.setting)]
+    if len(settings) > 1:
+        differ = sorted(
+            {k for s in settings for k in s if any(t.get(k) != s.get(k) for t in settings)}
+        )
+        values = "; ".join(
+            f"{k}: {', '.join(sorted({s.get(k, 'unset') for s in settings}))}" for k in differ
+        )
+        raise ReportError(
+            f"the runs were trained with different settings ({values}); report the runs of "
+            "each setting from a directory of their own"
+        )
+    for (method, seed), group in _group(runs, lambda r: (r.method, r.seed)).items():
+        if len(group) > 1:
+            paths = ", ".join(str(r.path) for r in group)
+            raise ReportError(f"{method} seed {seed} is more than one run ({paths})")
 
 
 def _tau_key(tau: float | None) -> float:

@@ -28,7 +28,7 @@ from torch.utils.tensorboard import SummaryWriter
 from tqdm import tqdm
 
 from .checkpoint import CHECKPOINT, atomic_write, make_agent, stored_config
-from .config import TrainConfig, resolve
+from .config import LENGTH_AND_LOGGING_FIELDS, TrainConfig, flat_fields, resolve
 from .episode_recording import SubEnvRecorder
 from .evaluation import Evaluator
 from .replay import ReplayBuffer
@@ -38,19 +38,6 @@ from .vec_env import make_vec_env
 log = logging.getLogger(__name__)
 
 EVAL_COLUMNS = ["step", "env_id", "sr", "av", "ael", "ans"]
-
-RESUME_MAY_CHANGE = frozenset(
-    {
-        "resume",
-        "total_steps",
-        "log_every",
-        "torch_threads",
-        "record_eval_episodes",
-        "record_train_episodes",
-    }
-)
-"""Config fields a resumed run may change (its length, logging and recordings); every other
-field must be the checkpoint's, or the resumed run would not continue the same run."""
 
 
 def write_eval_csv(path: Path, rows: list[dict[str, Any]]) -> None:
@@ -161,7 +148,7 @@ def train(cfg: TrainConfig, run_dir: Path) -> list[dict[str, Any]]:
 
 def _resume_state(cfg: TrainConfig, ckpt_path: Path) -> dict[str, Any] | None:
     """The checkpoint to continue from with ``resume=true``, once it is known to be this
-    run's (fields outside :data:`RESUME_MAY_CHANGE` equal); None for a new run."""
+    run's (fields outside :data:`LENGTH_AND_LOGGING_FIELDS` equal); None for a new run."""
     if not cfg.resume:
         if ckpt_path.is_file():
             raise FileExistsError(
@@ -172,26 +159,19 @@ def _resume_state(cfg: TrainConfig, ckpt_path: Path) -> dict[str, Any] | None:
     if not ckpt_path.is_file():
         raise FileNotFoundError(f"resume=true but no checkpoint at {ckpt_path}")
     state = torch.load(ckpt_path, map_location=cfg.device, weights_only=False)
-    stored, current = (_flat_config(c) for c in (stored_config(state), cfg))
+    stored, current = (flat_fields(c) for c in (stored_config(state), cfg))
     changed = [
         f"{key}: {stored.get(key)!r} -> {value!r}"
         for key, value in current.items()
-        if key not in RESUME_MAY_CHANGE and stored.get(key) != value
+        if key not in LENGTH_AND_LOGGING_FIELDS and stored.get(key) != value
     ]
     if changed:
         raise ValueError(
             f"checkpoint {ckpt_path} is a run with other settings ({'; '.join(changed)}); a "
-            f"resumed run may change only {sorted(RESUME_MAY_CHANGE)}: start a new run in "
+            f"resumed run may change only {sorted(LENGTH_AND_LOGGING_FIELDS)}: start a new run in "
             "another directory with hydra.run.dir=..."
         )
     return state
-
-
-def _flat_config(cfg: TrainConfig) -> dict[str, Any]:
-    """``cfg`` as ``{"seed": 0, ..., "sac.gamma": 0.99, ...}``."""
-    fields = OmegaConf.to_container(OmegaConf.structured(cfg))
-    sac = fields.pop("sac")
-    return {**fields, **{f"sac.{key}": value for key, value in sac.items()}}
 
 
 class _TrainingRecorder:

@@ -153,6 +153,10 @@ class MCBNavEnv(BaseEnv):
             raise ValueError(
                 f"need num_beams >= 1 and lidar_range > 0, got {num_beams}, {lidar_range}"
             )
+        if layout_seed < 0 or layout_offset < 0:
+            raise ValueError(
+                f"layout_seed and layout_offset must be >= 0, got {layout_seed}, {layout_offset}"
+            )
         if robot_uids not in self.SUPPORTED_ROBOTS:
             raise ValueError(f"unknown robot {robot_uids!r}; supported: {self.SUPPORTED_ROBOTS}")
         self.collision_budget = int(collision_budget)

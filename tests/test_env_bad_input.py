@@ -51,6 +51,12 @@ def test_bad_lidar_settings(nav, kwargs):
         nav.make(**kwargs)
 
 
+@pytest.mark.parametrize("kwargs", [dict(layout_seed=-1), dict(layout_offset=-2)])
+def test_negative_layout_seeds(nav, kwargs):
+    with pytest.raises(ValueError, match="layout_seed and layout_offset must be >= 0"):
+        nav.make(**kwargs)
+
+
 def test_unknown_robot(nav):
     with pytest.raises(ValueError, match="unknown robot 'nope'"):
         nav.make(robot_uids="nope")

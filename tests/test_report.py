@@ -48,13 +48,14 @@ def write_run(
     hydra_only: bool = False,
     replay: bool = True,
     total_steps: int = STEPS[-1],
+    env_id: str = TRAIN,
 ) -> None:
     """A run directory as the trainer writes it; AV, AEL and ANS follow from seed and SR."""
     cfg_path = run_dir / (".hydra/config.yaml" if hydra_only else "config.yaml")
     cfg_path.parent.mkdir(parents=True)
     cfg_path.write_text(
         f"method: {method}\nseed: {seed}\ncollision_budget: {budget}\n"
-        f"pf_tau_deg: {'null' if tau is None else tau}\nenv_id: {TRAIN}\n"
+        f"pf_tau_deg: {'null' if tau is None else tau}\nenv_id: {env_id}\n"
         f"total_steps: {total_steps}\n"
     )
     with (run_dir / "eval.csv").open("w", newline="") as f:
@@ -123,6 +124,37 @@ def test_unfinished_run_is_skipped_with_a_warning(tmp_path, caplog):
         runs = report.load_runs(tmp_path)
     assert [r.seed for r in runs] == [0]
     assert "unfinished: last evaluation at step 5000 of 8000" in caplog.text
+
+
+def test_unreadable_files_skip_their_run_with_a_warning(tmp_path, caplog):
+    curve = (0.1, 0.2, 0.3, 0.4, 0.5)
+    write_run(tmp_path / "good", "scr", 0, 1, None, curve)
+    for seed, name in enumerate(("stats", "csv", "yaml"), start=1):
+        write_run(tmp_path / name, "scr", seed, 1, None, curve)
+    (tmp_path / "stats" / "replay_stats.json").write_text('{"collision_candidates": 1')
+    with (tmp_path / "csv" / "eval.csv").open("a") as f:
+        f.write(f"6000,{TRAIN},,,,\n")
+    (tmp_path / "yaml" / "config.yaml").write_text("method: [scr\n")
+    with caplog.at_level(logging.WARNING):
+        runs = report.load_runs(tmp_path)
+    assert [r.seed for r in runs] == [0]
+    for name in ("stats", "csv", "yaml"):
+        assert f"skipping {tmp_path / name}" in caplog.text
+
+
+def test_runs_of_other_settings_or_twice_the_same_run_are_refused(tmp_path):
+    curve = (0.1, 0.2, 0.3, 0.4, 0.5)
+    write_run(tmp_path / "a" / "s0", "scr", 0, 1, None, curve)
+    write_run(tmp_path / "a" / "s1", "scr", 1, 1, None, curve)
+    with (tmp_path / "a" / "s1" / "config.yaml").open("a") as f:
+        f.write("log_every: 7\n")  # logging may differ
+    write_run(tmp_path / "b" / "s0", "scr", 0, 1, None, curve, env_id=UNSEEN)
+    with pytest.raises(report.ReportError, match=f"env_id: .{TRAIN}., .{UNSEEN}."):
+        report.load_runs(tmp_path)
+    assert len(report.load_runs(tmp_path / "a")) == 2
+    write_run(tmp_path / "a" / "again" / "s0", "scr", 0, 1, None, curve)
+    with pytest.raises(report.ReportError, match="SCR seed 0 is more than one run"):
+        report.load_runs(tmp_path / "a")
 
 
 def test_reevaluated_step_keeps_last_row(tmp_path):
@@ -282,11 +314,16 @@ def test_cli_writes_report(sweep, tmp_path, capsys):
     assert (out / "report.md").is_file()
 
 
-@pytest.mark.parametrize("make_dir, message", [(True, "no run found"), (False, "does not exist")])
-def test_cli_errors_without_runs(tmp_path, make_dir, message):
+@pytest.mark.parametrize(
+    "kind, message",
+    [("dir", "no run found"), (None, "does not exist"), ("file", "is not a directory")],
+)
+def test_cli_errors_without_runs(tmp_path, kind, message):
     sweep = tmp_path / "sweep"
-    if make_dir:
+    if kind == "dir":
         sweep.mkdir()
+    elif kind == "file":
+        sweep.write_text("")
     proc = subprocess.run(
         [sys.executable, str(ROOT / "scripts" / "report.py"), str(sweep)],
         capture_output=True,

@@ -17,7 +17,7 @@ from hydra.errors import ConfigCompositionException
 from omegaconf import OmegaConf
 
 from mcb_maniskill.checkpoint import CHECKPOINT, load_policy
-from mcb_maniskill.config import EvalConfig, TrainConfig, resolve
+from mcb_maniskill.config import EvalConfig, TrainConfig, check_eval, resolve
 from mcb_maniskill.evaluation import Evaluator, evaluate_checkpoint
 from mcb_maniskill.hydra_app import CONFIG_MODULE, register_schema, to_object
 from mcb_maniskill.trainer import train
@@ -138,11 +138,22 @@ def test_hydra_rejects_unknown_keys_and_bad_types():
         ({"method": "custom"}, "explicit collision_budget"),
         ({"method": "scr", "collision_budget": 3}, "method=custom"),
         ({"eval_every": 5000, "total_steps": 1000}, "eval_every"),
+        ({"device": "nope"}, "unknown device"),
     ],
 )
 def test_bad_config_fails_before_training(override, message):
     with pytest.raises(ValueError, match=message):
         resolve(TrainConfig(**override))
+
+
+@pytest.mark.skipif(torch.cuda.is_available(), reason="needs a machine without CUDA")
+def test_cuda_settings_without_cuda_fail_clearly():
+    with pytest.raises(ValueError, match="needs CUDA"):
+        resolve(TrainConfig(device="cuda"))
+    with pytest.raises(ValueError, match="needs CUDA"):
+        resolve(TrainConfig(sim_backend="physx_cuda"))
+    with pytest.raises(ValueError, match="needs CUDA"):
+        check_eval(EvalConfig(checkpoint="x.pt", device="cuda"))
 
 
 def test_resume_errors(tmp_path, full_run):
@@ -172,21 +183,36 @@ def test_a_bad_recording_setting_closes_what_was_built(tmp_path):
     assert not multiprocessing.active_children()  # the env workers were shut down
 
 
-def test_evaluation_uses_the_training_lidar(tmp_path):
-    """Evaluation envs take the run's beams and range: a 12-beam, 2 m policy (16 inputs)
-    is evaluated during training and from its checkpoint."""
-    lidar = ("num_beams=12", "lidar_range=2.0")
-    short = ("total_steps=300", "eval_env_ids=[MCBNav-v0]", "eval_episodes=1")
-    cfg = compose_cfg(*lidar, *short)
-    assert [r["step"] for r in train(cfg, tmp_path)] == [300]
+def test_eval_script_uses_the_run_lidar_and_tasks(tmp_path):
+    """A 12-beam, 2 m policy (16 inputs) with its own evaluation seed: evaluated from its
+    checkpoint with the defaults, it gets the metrics of its training-time evaluation."""
+    setting = ("num_beams=12", "lidar_range=2.0", "eval_seed=5", "eval_episodes=3")
+    cfg = compose_cfg(*setting, "total_steps=300", "eval_env_ids=[MCBNav-v0]")
+    (row,) = train(cfg, tmp_path)
     result = evaluate_checkpoint(
-        EvalConfig(checkpoint=str(tmp_path / CHECKPOINT), episodes=1), tmp_path / "eval"
+        EvalConfig(checkpoint=str(tmp_path / CHECKPOINT), episodes=3), tmp_path / "eval"
     )
-    assert 0.0 <= result["sr"] <= 1.0
+    assert result["seed"] == 5
+    assert {k: result[k] for k in ("sr", "av", "ael", "ans")} == {
+        k: row[k] for k in ("sr", "av", "ael", "ans")
+    }
     evaluator = Evaluator(["MCBNav-v0"], 1, 0, **cfg.env_kwargs())
     obs, _ = evaluator.envs["MCBNav-v0"].reset(seed=0)
     evaluator.close()
     assert obs.shape == (1, 16) and obs[0, :12].max() <= 2.0
+
+
+def test_sweep_run_dirs_can_be_passed_back_unquoted():
+    overrides = ["+experiment=main", "method=mcb_k2", "seed=0", "sac.batch_size=32"]
+    register_schema()
+    with initialize_config_module(CONFIG_MODULE, version_base="1.3"):
+        name = compose(
+            "train", overrides=overrides, return_hydra_config=True
+        ).hydra.job.override_dirname
+        path = f"multirun/main/{name}/checkpoint.pt"
+        assert compose("eval", overrides=[f"checkpoint={path}"]).checkpoint == path
+        run_dir = compose("train", overrides=[f"hydra.run.dir={path}"], return_hydra_config=True)
+    assert run_dir.hydra.run.dir == path
 
 
 def test_consecutive_sweep_runs_in_one_process_match_a_run_alone(full_run, tmp_path):

@@ -13,3 +13,9 @@ hydra:
     subdir: ${hydra.job.override_dirname}
   job:
     chdir: false
+    config:
+      # sweep run dirs such as `method-mcb_k2__seed-0`: no `=` or `,`, so the path can be
+      # passed back unquoted (`eval.py checkpoint=DIR/checkpoint.pt`, `hydra.run.dir=DIR`)
+      override_dirname:
+        kv_sep: "-"
+        item_sep: "__"
