@@ -235,9 +235,15 @@ class CpuVecEnv(VecEnv):
         return payload
 
     def _call(self, cmd: str, args: list) -> list:
+        """Send one command to every worker and collect every reply (all of them, so that
+        the pipes stay in step), then raise the first worker error, if any."""
         for conn, arg in zip(self._conns, args, strict=True):
             conn.send((cmd, arg))
-        return [self._receive(conn) for conn in self._conns]
+        replies = [conn.recv() for conn in self._conns]
+        for status, payload in replies:
+            if status == "error":
+                raise payload
+        return [payload for _, payload in replies]
 
     def reset(self, seed: int | None = None) -> torch.Tensor:
         if self._local is not None:
@@ -246,6 +252,11 @@ class CpuVecEnv(VecEnv):
         return torch.from_numpy(np.concatenate(self._call("reset", seeds)))
 
     def step(self, action: torch.Tensor) -> StepResult:
+        if action.shape != (self.num_envs, self.act_dim):
+            raise ValueError(
+                f"expected actions of shape ({self.num_envs}, {self.act_dim}), "
+                f"got {tuple(action.shape)}"
+            )
         action = action.detach().cpu()
         if self._local is not None:
             return self._local.step(action)

@@ -89,10 +89,10 @@ def cast_rays(
 
 def cast_rays_dense(origins, angles, planes, max_range) -> torch.Tensor:
     """:func:`cast_rays` as one broadcast over envs x beams x segments."""
-    start = planes.ends[:, 0] - origins.T[:, :, None]
-    wx, wy, ex, ey = (v[:, None, :] for v in (start[0], start[1], *planes.vectors))  # N,1,S
+    w = planes.relative_to(origins)[..., None, :]  # [x | y, start | end, N, 1, S]
     dx, dy = torch.cos(angles)[..., None], torch.sin(angles)[..., None]  # N,B,1
-    t = _hit_distance(dx, dy, wx, wy, ex, ey)
+    ex, ey = (v[:, None, :] for v in planes.vectors)
+    t = _hit_distance(dx, dy, w[0, 0], w[1, 0], ex, ey, _side(dx, dy, w))
     return t.amin(dim=-1).clamp(max=max_range)
 
 
@@ -149,10 +149,10 @@ def _cast_rays_candidates(origins, angles, planes, max_range) -> torch.Tensor:
     dx, dy = torch.cos(angles), torch.sin(angles)
     if heading is None:
         dx, dy = dx.gather(1, order), dy.gather(1, order)
-    t = _hit_distance(
-        *(v.repeat(1, 4).reshape(-1).index_select(0, slot) for v in (dx, dy)),
-        *(v.reshape(-1).index_select(0, pair) for v in (w[0, 0], w[1, 0], e[0], e[1])),
-    )
+    dx, dy = (v.repeat(1, 4).reshape(-1).index_select(0, slot) for v in (dx, dy))
+    w = w.reshape(4, -1).index_select(1, pair).reshape(2, 2, -1)  # dim 1: a fast gather here
+    ex, ey = (v.reshape(-1).index_select(0, pair) for v in e)
+    t = _hit_distance(dx, dy, w[0, 0], w[1, 0], ex, ey, _side(dx, dy, w))
     ranges = torch.full((n * 4 * b,), max_range, device=device, dtype=t.dtype)
     ranges = ranges.scatter_reduce_(0, slot, t, "amin").reshape(n, 4, b).amin(dim=1)
     return ranges if heading is not None else torch.empty_like(ranges).scatter_(1, order, ranges)
@@ -177,16 +177,24 @@ def _repeat_index(count, end) -> torch.Tensor:
     return starts[:-1].cumsum(0, dtype=end.dtype).sub_(1)
 
 
-def _hit_distance(dx, dy, wx, wy, ex, ey) -> torch.Tensor:
+def _side(dx, dy, w) -> torch.Tensor:
+    """Product of the cross products ``d x w`` of the ray directions with the segments'
+    start and end (``w`` [x | y, start | end, ...] relative to the origin): positive where
+    both ends lie on one side of the ray's line. A vertex shared by two segments gets the
+    same cross product in both, so a ray through it cannot miss both."""
+    cross = (dx * w[1]).sub_(dy * w[0])
+    return cross[0].mul_(cross[1])
+
+
+def _hit_distance(dx, dy, wx, wy, ex, ey, side) -> torch.Tensor:
     """Distance along unit ray directions ``d`` to segments ``p + u e`` (``w = p - origin``),
-    ``MISS`` or twice that added where the ray misses; all arguments broadcast together."""
+    ``MISS`` or twice that added where the ray misses (behind the origin, ``side`` > 0 from
+    :func:`_side`, or parallel); all arguments broadcast together."""
     denom = (dx * ey).sub_(dy * ex)
     parallel = _negative(denom.abs().sub_(MIN_DENOMINATOR))
     safe = denom.sub_(parallel)  # any nonzero divisor for parallel pairs
     t = (wx * ey).sub_(wy * ex) / safe
-    u = (wx * dy).sub_(wy * dx).div_(safe)
-    outside = torch.minimum(t, u)
-    outside = _negative(torch.minimum(outside, u.neg_().add_(1), out=outside))  # t, u, 1 - u
+    outside = _negative(torch.minimum(t, side.neg_()))  # t < 0 or both ends on one side
     return t.sub_(outside.add_(parallel), alpha=MISS)
 
 

@@ -120,6 +120,7 @@ class MCBNavEnv(BaseEnv):
 
     SUPPORTED_ROBOTS = ["turtlebot2", "rect_base"]
     SUPPORTED_REWARD_MODES = ["dense", "none"]
+    SUPPORTED_OBS_MODES = ("state", "state_dict", "none")  # no cameras: nothing to render
     agent: MobileBase
 
     LAYOUT_FAMILY = "train"
@@ -283,7 +284,8 @@ class MCBNavEnv(BaseEnv):
         return self.agent.pose2d if self._step_pose is None else self._step_pose
 
     def step(self, action):
-        _check_action(action, self.num_envs)
+        if action is not None:  # None: ManiSkill's step without a new action
+            _check_action(action, self.num_envs)
         try:
             return super().step(action)
         finally:

@@ -57,6 +57,24 @@ def test_negative_layout_seeds(nav, kwargs):
         nav.make(**kwargs)
 
 
+@pytest.mark.parametrize("obs_mode", ["rgb", "pointcloud", "sensor_data"])
+def test_camera_observation_modes_are_rejected(obs_mode):
+    import gymnasium as gym
+
+    with pytest.raises(NotImplementedError, match=f"Unsupported obs mode: {obs_mode}"):
+        gym.make("MCBNav-v0", **dict(CPU_KWARGS, obs_mode=obs_mode))
+
+
+def test_a_step_without_action_keeps_simulating(env):
+    """``step(None)``, as in ManiSkill: the physics runs on with the last drive targets."""
+    env.reset(seed=0)
+    env.step(torch.tensor([[1.0, 0.0]]))
+    before = env.unwrapped.agent.pose2d.clone()
+    obs, reward, terminated, truncated, info = env.step(None)
+    assert obs.shape == (1, 40) and torch.isfinite(obs).all() and reward.shape == (1,)
+    assert not torch.equal(env.unwrapped.agent.pose2d, before)
+
+
 def test_unknown_robot(nav):
     with pytest.raises(ValueError, match="unknown robot 'nope'"):
         nav.make(robot_uids="nope")
@@ -80,6 +98,21 @@ def test_make_vec_env_with_workers_raises_the_workers_own_errors():
         make_vec_env("Nope-v0", 2)  # checked in the parent, before any worker starts
     with deadline(60), pytest.raises(ValueError, match="collision_budget"):
         make_vec_env("MCBNav-v0", 2, collision_budget=0)  # raised inside the workers
+
+
+def test_worker_envs_stay_usable_after_a_bad_action():
+    """One worker's error must not leave the other workers' replies unread."""
+    vec = make_vec_env("MCBNav-v0", 3)
+    try:
+        first = vec.reset(seed=0)
+        with pytest.raises(ValueError, match="expected actions of shape \\(3, 2\\)"):
+            vec.step(torch.zeros(2))
+        with pytest.raises(ValueError, match="NaN or inf"):
+            vec.step(torch.tensor([[math.nan, 0.0], [0.0, 0.0], [0.0, 0.0]]))
+        assert torch.equal(vec.reset(seed=0), first)
+        assert vec.step(torch.zeros(3, 2)).obs.shape == (3, 40)
+    finally:
+        vec.close()
 
 
 @pytest.mark.parametrize(

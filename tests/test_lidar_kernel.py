@@ -76,3 +76,28 @@ def test_repeat_index_is_repeat_interleave():
     count = torch.tensor([0, 3, 0, 0, 1, 2, 0], dtype=torch.int32)
     expected = torch.repeat_interleave(count)
     assert torch.equal(lidar._repeat_index(count, count.cumsum(0, dtype=torch.int32)), expected)
+
+
+def test_rays_aimed_at_a_corner_never_pass_through_the_obstacle():
+    """A ray through a vertex shared by two edges hits it in both orders, however float32
+    rounds the hit parameter along either edge (3 of these 400 rays at the square used to
+    pass through it and read its far side)."""
+    from tasks.geometry import box_polygon
+
+    rng = np.random.default_rng(1)
+    for poly in (box_polygon(0.0, 0.0, 1.0, 1.0), box_polygon(0.3, 0.2, 0.7, 0.4, 0.37)):
+        rows = torch.from_numpy(np.hstack([poly, np.roll(poly, -1, 0)])).float()
+        tiled = planes(rows.repeat(400, 1, 1), torch.ones(400, len(rows), dtype=torch.bool))
+        vertices = np.repeat(poly, 100, axis=0)
+        inward = poly.mean(0) + rng.uniform(-0.1, 0.1, vertices.shape) - vertices
+        inward /= np.linalg.norm(inward, axis=1, keepdims=True)
+        origins = vertices - inward * rng.uniform(0.3, 3.0, (len(vertices), 1))
+        to_vertex = vertices - origins
+        angles = np.arctan2(to_vertex[:, 1], to_vertex[:, 0])[:, None] + np.arange(4) * np.pi / 2
+        args = torch.from_numpy(origins).float(), torch.from_numpy(angles).float(), tiled
+        assert len(origins) * 4 * len(rows) <= lidar.DENSE_MAX_PAIRS
+        dense = lidar.cast_rays_dense(*args, max_range=10.0)[:, 0]
+        candidates = lidar._cast_rays_candidates(*args, max_range=10.0)[:, 0]
+        expected = torch.from_numpy(np.linalg.norm(to_vertex, axis=1)).float()
+        torch.testing.assert_close(dense, expected, rtol=0, atol=1e-4)
+        assert torch.equal(candidates, dense)
