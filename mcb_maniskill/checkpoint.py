@@ -6,6 +6,7 @@ import os
 import pickle
 from collections.abc import Callable
 from pathlib import Path
+from typing import Any
 
 import torch
 from omegaconf import OmegaConf
@@ -35,17 +36,25 @@ def stored_config(state: dict) -> TrainConfig:
     return OmegaConf.to_object(OmegaConf.merge(OmegaConf.structured(TrainConfig), state["config"]))
 
 
-def load_policy(path: Path, device: torch.device | str = "cpu") -> tuple[SAC, TrainConfig]:
-    """The agent and config stored in a training checkpoint (``checkpoint.pt`` or a policy
-    snapshot); raises a clear error for a missing or unreadable file."""
+def read_checkpoint(path: Path, device: torch.device | str = "cpu") -> dict[str, Any]:
+    """The contents of a checkpoint file; a clear error for a missing or unreadable one."""
     path = Path(path)
     if not path.is_file():
         raise FileNotFoundError(f"checkpoint not found: {path}")
     try:
-        state = torch.load(path, map_location=device, weights_only=False)
+        return torch.load(path, map_location=device, weights_only=False)
+    except (pickle.UnpicklingError, RuntimeError, EOFError, ValueError) as err:
+        raise ValueError(f"{path} is not a valid mcb-maniskill checkpoint: {err}") from err
+
+
+def load_policy(path: Path, device: torch.device | str = "cpu") -> tuple[SAC, TrainConfig]:
+    """The agent and config stored in a training checkpoint (``checkpoint.pt`` or a policy
+    snapshot); raises a clear error for a missing or unreadable file."""
+    state = read_checkpoint(path, device)
+    try:
         cfg = stored_config(state)
         agent = make_agent(state["obs_dim"], cfg.num_beams, cfg, torch.device(device))
         agent.load_state_dict(state["agent"])
-    except (pickle.UnpicklingError, KeyError, TypeError, RuntimeError, EOFError, ValueError) as err:
+    except (KeyError, TypeError, RuntimeError, ValueError) as err:  # a file of other contents
         raise ValueError(f"{path} is not a valid mcb-maniskill checkpoint: {err}") from err
     return agent, cfg

@@ -10,6 +10,7 @@ import torch
 from omegaconf import DictConfig, OmegaConf
 
 from .sac import SACConfig
+from .vec_env import GPU_SIM_BACKENDS
 
 METHODS: dict[str, tuple[int, float | None]] = {
     "scr": (1, None),
@@ -143,7 +144,7 @@ def resolve(cfg: TrainConfig) -> TrainConfig:
     if cfg.record_eval_episodes < 0 or cfg.record_train_episodes < 0:
         raise ValueError("record_eval_episodes and record_train_episodes must be >= 0")
     check_device(cfg.device)
-    if cfg.sim_backend in ("physx_cuda", "gpu", "cuda") and not torch.cuda.is_available():
+    if cfg.sim_backend in GPU_SIM_BACKENDS and not torch.cuda.is_available():
         raise ValueError(f"sim_backend={cfg.sim_backend} needs CUDA, which is not available here")
     return cfg
 

@@ -29,7 +29,7 @@ from matplotlib.figure import Figure
 from matplotlib.ticker import NullLocator
 from omegaconf import DictConfig, OmegaConf
 
-from .config import LENGTH_AND_LOGGING_FIELDS, flat_fields
+from .config import LENGTH_AND_LOGGING_FIELDS, TrainConfig, flat_fields
 
 logger = logging.getLogger(__name__)
 
@@ -206,9 +206,10 @@ def load_run(run_dir: Path) -> Run:
         if last < final:
             raise ReportError(f"unfinished: last evaluation at step {last} of {final}")
     ignored = METHOD_FIELDS | LENGTH_AND_LOGGING_FIELDS
+    with_defaults = OmegaConf.merge(OmegaConf.structured(TrainConfig), cfg)  # older files
     setting = tuple(
         (key, json.dumps(value))
-        for key, value in sorted(flat_fields(cfg).items())
+        for key, value in sorted(flat_fields(with_defaults).items())
         if key not in ignored
     )
     return Run(
@@ -239,7 +240,7 @@ def load_runs(sweep_dir: Path) -> list[Run]:
     for run_dir in run_dirs:
         try:
             runs.append(load_run(run_dir))
-        except (ReportError, OSError, ValueError, TypeError, yaml.YAMLError) as err:
+        except (ReportError, OSError, KeyError, ValueError, TypeError, yaml.YAMLError) as err:
             logger.warning("skipping %s: %s", run_dir, err)
     if not runs:
         raise ReportError(f"no readable run under {sweep_dir}")

@@ -27,7 +27,7 @@ from omegaconf import OmegaConf
 from torch.utils.tensorboard import SummaryWriter
 from tqdm import tqdm
 
-from .checkpoint import CHECKPOINT, atomic_write, make_agent, stored_config
+from .checkpoint import CHECKPOINT, atomic_write, make_agent, read_checkpoint, stored_config
 from .config import LENGTH_AND_LOGGING_FIELDS, TrainConfig, flat_fields, resolve
 from .episode_recording import SubEnvRecorder
 from .evaluation import Evaluator
@@ -158,7 +158,12 @@ def _resume_state(cfg: TrainConfig, ckpt_path: Path) -> dict[str, Any] | None:
         return None
     if not ckpt_path.is_file():
         raise FileNotFoundError(f"resume=true but no checkpoint at {ckpt_path}")
-    state = torch.load(ckpt_path, map_location=cfg.device, weights_only=False)
+    state = read_checkpoint(ckpt_path, cfg.device)
+    if cfg.total_steps < state["step"]:
+        raise ValueError(
+            f"total_steps={cfg.total_steps} is below the step of checkpoint {ckpt_path} "
+            f"({state['step']}): a resumed run can only be extended"
+        )
     stored, current = (flat_fields(c) for c in (stored_config(state), cfg))
     changed = [
         f"{key}: {stored.get(key)!r} -> {value!r}"

@@ -32,6 +32,9 @@ INFO_KEYS = (
 """Per-step info keys that :class:`StepResult` carries (DESIGN.md env contract, plus the
 planar pose ``[N, 3]`` after the step, for recordings)."""
 
+GPU_SIM_BACKENDS = ("physx_cuda", "gpu", "cuda")
+"""``sim_backend`` names of ManiSkill's GPU simulation."""
+
 
 @dataclasses.dataclass
 class StepResult:
@@ -216,7 +219,7 @@ class CpuVecEnv(VecEnv):
                 self._procs.append(proc)
             try:
                 for conn in self._conns:
-                    self._receive(conn)
+                    self._unpack(conn.recv())
             except Exception:
                 self.close()
                 raise
@@ -228,8 +231,8 @@ class CpuVecEnv(VecEnv):
         return self._local.env
 
     @staticmethod
-    def _receive(conn):
-        status, payload = conn.recv()
+    def _unpack(reply: tuple):
+        status, payload = reply
         if status == "error":
             raise payload
         return payload
@@ -240,10 +243,7 @@ class CpuVecEnv(VecEnv):
         for conn, arg in zip(self._conns, args, strict=True):
             conn.send((cmd, arg))
         replies = [conn.recv() for conn in self._conns]
-        for status, payload in replies:
-            if status == "error":
-                raise payload
-        return [payload for _, payload in replies]
+        return [self._unpack(reply) for reply in replies]
 
     def reset(self, seed: int | None = None) -> torch.Tensor:
         if self._local is not None:
@@ -286,7 +286,7 @@ def make_vec_env(
     if num_envs < 1:
         raise ValueError(f"num_envs must be >= 1, got {num_envs}")
     check_env_id(env_id)
-    if sim_backend in ("physx_cuda", "gpu", "cuda"):
+    if sim_backend in GPU_SIM_BACKENDS:
         return GpuVecEnv(env_id, num_envs, "physx_cuda", **env_kwargs)
     if sim_backend in ("physx_cpu", "cpu"):
         return CpuVecEnv(env_id, num_envs, "physx_cpu", **env_kwargs)

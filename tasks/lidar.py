@@ -84,6 +84,8 @@ def cast_rays(
     n, b = angles.shape
     if origins.device.type != "cpu" or n * b * planes.num_segments <= DENSE_MAX_PAIRS:
         return cast_rays_dense(origins, angles, planes, max_range)
+    if not (torch.isfinite(origins).all() and torch.isfinite(angles).all()):
+        return cast_rays_dense(origins, angles, planes, max_range)  # the arcs need finite input
     return _cast_rays_candidates(origins, angles, planes, max_range)
 
 

@@ -101,3 +101,12 @@ def test_rays_aimed_at_a_corner_never_pass_through_the_obstacle():
         expected = torch.from_numpy(np.linalg.norm(to_vertex, axis=1)).float()
         torch.testing.assert_close(dense, expected, rtol=0, atol=1e-4)
         assert torch.equal(candidates, dense)
+
+
+def test_non_finite_origins_give_nan_rows_in_large_batches():
+    origins, angles, segments, valid = batch(64, 5)
+    origins[3, 0], origins[9, 1] = float("nan"), float("inf")
+    args = origins, angles, planes(segments, valid)
+    ranges = lidar.cast_rays(*args, max_range=4.0)
+    assert ranges[[3, 9]].isnan().all() and not ranges[:3].isnan().any()
+    assert torch.equal(ranges[:3], lidar.cast_rays_dense(*args, max_range=4.0)[:3])

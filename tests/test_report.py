@@ -147,7 +147,7 @@ def test_runs_of_other_settings_or_twice_the_same_run_are_refused(tmp_path):
     write_run(tmp_path / "a" / "s0", "scr", 0, 1, None, curve)
     write_run(tmp_path / "a" / "s1", "scr", 1, 1, None, curve)
     with (tmp_path / "a" / "s1" / "config.yaml").open("a") as f:
-        f.write("log_every: 7\n")  # logging may differ
+        f.write("log_every: 7\nlidar_range: 4.0\n")  # logging may differ; a default written out
     write_run(tmp_path / "b" / "s0", "scr", 0, 1, None, curve, env_id=UNSEEN)
     with pytest.raises(report.ReportError, match=f"env_id: .{TRAIN}., .{UNSEEN}."):
         report.load_runs(tmp_path)

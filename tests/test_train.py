@@ -170,6 +170,11 @@ def test_resume_errors(tmp_path, full_run):
     with pytest.raises(ValueError, match="sac.gamma: 0.99 -> 0.9"):
         train(compose_cfg("resume=true", *changed), tmp_path)
     assert not (tmp_path / "config.yaml").exists()  # nothing written for a refused resume
+    with pytest.raises(ValueError, match="can only be extended"):
+        train(compose_cfg("resume=true", "total_steps=300"), tmp_path)  # it is at step 600
+    (tmp_path / CHECKPOINT).write_bytes(b"not a checkpoint")
+    with pytest.raises(ValueError, match="not a valid"):
+        train(compose_cfg("resume=true"), tmp_path)
     with pytest.raises(FileNotFoundError):
         load_policy(tmp_path / "missing.pt")
     (tmp_path / "corrupt.pt").write_bytes(b"not a checkpoint")
