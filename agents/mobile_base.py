@@ -250,7 +250,8 @@ class MobileBase(BaseAgent):
 
     def set_action(self, action: torch.Tensor) -> None:
         """Reject NaN and inf with a clear error on every backend (ManiSkill's own check
-        covers NaN, on the CPU only, through numpy), then drive the base."""
+        covers NaN, on the CPU only, through numpy), then drive the base. On the GPU the
+        check is one host sync per step."""
         if not torch.equal(action, action.nan_to_num()):  # a third of isfinite's cost
             raise ValueError(f"action contains NaN or inf: {action}")
         self.controller.set_action(action)

@@ -36,13 +36,15 @@ def stored_config(state: dict) -> TrainConfig:
     return OmegaConf.to_object(OmegaConf.merge(OmegaConf.structured(TrainConfig), state["config"]))
 
 
-def read_checkpoint(path: Path, device: torch.device | str = "cpu") -> dict[str, Any]:
-    """The contents of a checkpoint file; a clear error for a missing or unreadable one."""
+def read_checkpoint(path: Path) -> dict[str, Any]:
+    """The contents of a checkpoint file, on the CPU (the random-number generator states
+    must stay there; ``load_state_dict`` moves the rest to its module's device); a clear
+    error for a missing or unreadable file."""
     path = Path(path)
     if not path.is_file():
         raise FileNotFoundError(f"checkpoint not found: {path}")
     try:
-        return torch.load(path, map_location=device, weights_only=False)
+        return torch.load(path, map_location="cpu", weights_only=False)
     except (pickle.UnpicklingError, RuntimeError, EOFError, ValueError) as err:
         raise ValueError(f"{path} is not a valid mcb-maniskill checkpoint: {err}") from err
 
@@ -50,7 +52,7 @@ def read_checkpoint(path: Path, device: torch.device | str = "cpu") -> dict[str,
 def load_policy(path: Path, device: torch.device | str = "cpu") -> tuple[SAC, TrainConfig]:
     """The agent and config stored in a training checkpoint (``checkpoint.pt`` or a policy
     snapshot); raises a clear error for a missing or unreadable file."""
-    state = read_checkpoint(path, device)
+    state = read_checkpoint(path)
     try:
         cfg = stored_config(state)
         agent = make_agent(state["obs_dim"], cfg.num_beams, cfg, torch.device(device))

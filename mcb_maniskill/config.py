@@ -133,8 +133,11 @@ def resolve(cfg: TrainConfig) -> TrainConfig:
     for name in positive:
         if getattr(cfg, name) < 1:
             raise ValueError(f"{name} must be >= 1, got {getattr(cfg, name)}")
-    if cfg.eval_every > cfg.total_steps:
-        raise ValueError(f"eval_every ({cfg.eval_every}) > total_steps ({cfg.total_steps})")
+    if cfg.total_steps % cfg.eval_every:
+        raise ValueError(
+            f"total_steps ({cfg.total_steps}) must be a multiple of eval_every "
+            f"({cfg.eval_every}): a run ends with an evaluation and its checkpoint"
+        )
     epoch = cfg.num_envs * cfg.steps_per_epoch
     if cfg.eval_every % epoch:
         raise ValueError(

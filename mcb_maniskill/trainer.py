@@ -158,7 +158,7 @@ def _resume_state(cfg: TrainConfig, ckpt_path: Path) -> dict[str, Any] | None:
         return None
     if not ckpt_path.is_file():
         raise FileNotFoundError(f"resume=true but no checkpoint at {ckpt_path}")
-    state = read_checkpoint(ckpt_path, cfg.device)
+    state = read_checkpoint(ckpt_path)
     if cfg.total_steps < state["step"]:
         raise ValueError(
             f"total_steps={cfg.total_steps} is below the step of checkpoint {ckpt_path} "

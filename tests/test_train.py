@@ -138,6 +138,7 @@ def test_hydra_rejects_unknown_keys_and_bad_types():
         ({"method": "custom"}, "explicit collision_budget"),
         ({"method": "scr", "collision_budget": 3}, "method=custom"),
         ({"eval_every": 5000, "total_steps": 1000}, "eval_every"),
+        ({"eval_every": 300, "total_steps": 1000}, "multiple of eval_every"),
         ({"device": "nope"}, "unknown device"),
     ],
 )
