@@ -129,10 +129,18 @@ def resolve(cfg: TrainConfig) -> TrainConfig:
         "steps_per_epoch",
         "log_every",
         "buffer_size",
+        "torch_threads",
     )
     for name in positive:
         if getattr(cfg, name) < 1:
             raise ValueError(f"{name} must be >= 1, got {getattr(cfg, name)}")
+    for name in ("batch_size", "hidden_dim", "num_layers"):
+        if getattr(cfg.sac, name) < 1:
+            raise ValueError(f"sac.{name} must be >= 1, got {getattr(cfg.sac, name)}")
+    if cfg.learning_starts < 0 or cfg.updates_per_epoch < 0:
+        raise ValueError("learning_starts and updates_per_epoch must be >= 0")
+    if not cfg.eval_env_ids:
+        raise ValueError("eval_env_ids must name at least one env id")
     if cfg.total_steps % cfg.eval_every:
         raise ValueError(
             f"total_steps ({cfg.total_steps}) must be a multiple of eval_every "

@@ -235,7 +235,8 @@ class IrSim:
                 "vel_max": [TurtleBot2.MAX_LINEAR, TurtleBot2.MAX_ANGULAR],
                 "sensors": [{
                     "name": "lidar2d", "range_min": 0.0, "range_max": max_range,
-                    "angle_range": 2 * math.pi, "number": beams,
+                    # IR-SIM spaces beams over the closed interval: B distinct directions
+                    "angle_range": 2 * math.pi * (beams - 1) / beams, "number": beams,
                 }],
             }],
             "obstacle": [

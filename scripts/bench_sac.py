@@ -22,6 +22,7 @@ import gymnasium as gym
 import numpy as np
 import torch
 
+from mcb_maniskill.config import check_device
 from mcb_maniskill.replay import ReplayBuffer
 from mcb_maniskill.sac import SAC, SACConfig
 
@@ -211,6 +212,12 @@ def main() -> None:
     parser.add_argument("--loop-steps", type=int, default=3_000)
     parser.add_argument("--learning-starts", type=int, default=1_000)
     args = parser.parse_args()
+    try:
+        check_device(args.device)
+    except ValueError as err:
+        parser.error(str(err))
+    if not args.skip_loop and args.learning_starts >= args.loop_steps:
+        parser.error("--learning-starts must be below --loop-steps (the loop times SAC updates)")
     torch.set_num_threads(args.threads)
     bench_updates(args)
     if not args.skip_loop:

@@ -20,6 +20,7 @@ from mcb_maniskill.checkpoint import CHECKPOINT, load_policy
 from mcb_maniskill.config import EvalConfig, TrainConfig, check_eval, resolve
 from mcb_maniskill.evaluation import Evaluator, evaluate_checkpoint
 from mcb_maniskill.hydra_app import CONFIG_MODULE, register_schema, to_object
+from mcb_maniskill.sac import SACConfig
 from mcb_maniskill.trainer import train
 
 SHORT = [
@@ -140,6 +141,9 @@ def test_hydra_rejects_unknown_keys_and_bad_types():
         ({"eval_every": 5000, "total_steps": 1000}, "eval_every"),
         ({"eval_every": 300, "total_steps": 1000}, "multiple of eval_every"),
         ({"device": "nope"}, "unknown device"),
+        ({"eval_env_ids": []}, "eval_env_ids"),
+        ({"sac": SACConfig(batch_size=0)}, "sac.batch_size"),
+        ({"torch_threads": 0}, "torch_threads"),
     ],
 )
 def test_bad_config_fails_before_training(override, message):
