@@ -97,7 +97,7 @@ class Run:
     tau: float | None
     curves: dict[str, Curve]
     replay: dict[str, float] | None
-    setting: tuple[tuple[str, str], ...] = ()  # the config fields outside METHOD_FIELDS
+    setting: tuple[tuple[str, str], ...]  # the config fields outside METHOD_FIELDS (JSON)
 
 
 @dataclass(frozen=True)

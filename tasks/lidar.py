@@ -82,10 +82,12 @@ def cast_rays(
     """Ranges ``[N, B]`` of rays from ``origins`` [N, 2] at world ``angles`` [N, B]
     against the segments of ``planes``, clipped to ``max_range``."""
     n, b = angles.shape
-    if origins.device.type != "cpu" or n * b * planes.num_segments <= DENSE_MAX_PAIRS:
+    if (
+        origins.device.type != "cpu"
+        or n * b * planes.num_segments <= DENSE_MAX_PAIRS
+        or not (torch.isfinite(origins).all() and torch.isfinite(angles).all())  # arcs need it
+    ):
         return cast_rays_dense(origins, angles, planes, max_range)
-    if not (torch.isfinite(origins).all() and torch.isfinite(angles).all()):
-        return cast_rays_dense(origins, angles, planes, max_range)  # the arcs need finite input
     return _cast_rays_candidates(origins, angles, planes, max_range)
 
 
