@@ -31,6 +31,10 @@ log = logging.getLogger(__name__)
 Policy = Callable[[torch.Tensor], torch.Tensor]
 
 
+LOG_FORMATS = {"sr": ".2f", "av": ".3f", "ael": ".1f", "ans": ".3f"}
+"""Decimals of each metric in logs and on the progress bar; files keep full precision."""
+
+
 @dataclass
 class EvalMetrics:
     sr: float
@@ -40,6 +44,14 @@ class EvalMetrics:
 
     def as_dict(self) -> dict[str, float]:
         return asdict(self)
+
+    def formatted(self) -> dict[str, str]:
+        """The metrics rounded as :data:`LOG_FORMATS` says, as strings."""
+        return {key: format(value, LOG_FORMATS[key]) for key, value in self.as_dict().items()}
+
+    def __str__(self) -> str:
+        """``sr=0.60 av=0.231 ael=122.6 ans=-0.350``: the log form."""
+        return " ".join(f"{key}={value}" for key, value in self.formatted().items())
 
 
 class Evaluator:
@@ -139,5 +151,5 @@ def evaluate_checkpoint(cfg: EvalConfig, out_dir: Path) -> dict[str, float]:
         **metrics.as_dict(),
     )
     atomic_write(out_dir / "metrics.json", lambda p: p.write_text(json.dumps(result, indent=2)))
-    log.info("%s on %s: %s", cfg.checkpoint, cfg.env_id, metrics.as_dict())
+    log.info("%s on %s: %s", cfg.checkpoint, cfg.env_id, metrics)
     return result

@@ -18,7 +18,6 @@ import contextlib
 import csv
 import json
 import logging
-from dataclasses import asdict
 from pathlib import Path
 from typing import Any
 
@@ -228,10 +227,10 @@ def _evaluate(
         rows.append({"step": step, "env_id": env_id, **metrics.as_dict()})
         for key, value in metrics.as_dict().items():
             writer.add_scalar(f"eval/{env_id}/{key}", value, step)
-    train_sr = results.get(cfg.env_id, next(iter(results.values()))).sr
-    postfix["sr"] = f"{train_sr:.2f}"
+    train_metrics = results.get(cfg.env_id, next(iter(results.values())))
+    postfix["sr"] = train_metrics.formatted()["sr"]
     bar.set_postfix(postfix, refresh=False)
-    log.info("step %d: %s", step, {k: asdict(v) for k, v in results.items()})
+    log.info("step %d: %s", step, "; ".join(f"{k} {v}" for k, v in results.items()))
     return rows
 
 
