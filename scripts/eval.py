@@ -11,6 +11,7 @@ import hydra
 from hydra.core.hydra_config import HydraConfig
 from omegaconf import DictConfig
 
+from mcb_maniskill.cli import user_errors
 from mcb_maniskill.evaluation import evaluate_checkpoint
 from mcb_maniskill.hydra_app import register_schema, to_object
 
@@ -19,7 +20,9 @@ register_schema()
 
 @hydra.main(version_base="1.3", config_path="pkg://mcb_maniskill.conf", config_name="eval")
 def main(cfg: DictConfig) -> None:
-    result = evaluate_checkpoint(to_object(cfg), Path(HydraConfig.get().runtime.output_dir))
+    eval_cfg = to_object(cfg)
+    with user_errors():
+        result = evaluate_checkpoint(eval_cfg, Path(HydraConfig.get().runtime.output_dir))
     print({k: result[k] for k in ("env_id", "episodes", "sr", "av", "ael", "ans")})
 
 

@@ -1,6 +1,11 @@
-"""Turn a sweep directory of training runs into the paper's tables and figures.
+"""Turn a directory of training runs into the paper's tables, figures and claims table.
 
-Usage: python scripts/report.py SWEEP_DIR [--out DIR]   (default DIR: SWEEP_DIR/report)
+Usage: python scripts/report.py DIR [--out OUT]   (default OUT: DIR/report)
+
+The runs below DIR (at any depth) are grouped into conditions (task pair, contact model and
+every other setting but method, K, tau, seed, run length and logging). One condition: its
+report is OUT/report.md; several: OUT/<condition>/report.md each. OUT also gets claims.md,
+claims.csv and index.md. Bad input raises ReportError.
 """
 
 from __future__ import annotations
@@ -9,19 +14,16 @@ import argparse
 import logging
 from pathlib import Path
 
-from mcb_maniskill.report import ReportError, report_sweep
+from mcb_maniskill.report import report_sweep
 
 
 def main(argv: list[str] | None = None) -> int:
     parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     parser.add_argument("sweep_dir", type=Path, help="directory holding run dirs (with eval.csv)")
-    parser.add_argument("--out", type=Path, default=None, help="output dir (SWEEP_DIR/report)")
+    parser.add_argument("--out", type=Path, default=None, help="output dir (DIR/report)")
     args = parser.parse_args(argv)
     logging.basicConfig(level=logging.INFO, format="%(levelname)s %(name)s: %(message)s")
-    try:
-        report = report_sweep(args.sweep_dir, args.out)
-    except ReportError as err:
-        parser.error(str(err))
+    report = report_sweep(args.sweep_dir, args.out)
     print(f"report written to {report}")
     return 0
 

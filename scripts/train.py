@@ -10,6 +10,7 @@ import hydra
 from hydra.core.hydra_config import HydraConfig
 from omegaconf import DictConfig
 
+from mcb_maniskill.cli import user_errors
 from mcb_maniskill.hydra_app import register_schema, to_object
 from mcb_maniskill.trainer import train
 
@@ -18,7 +19,9 @@ register_schema()
 
 @hydra.main(version_base="1.3", config_path="pkg://mcb_maniskill.conf", config_name="train")
 def main(cfg: DictConfig) -> None:
-    train(to_object(cfg), Path(HydraConfig.get().runtime.output_dir))
+    train_cfg = to_object(cfg)
+    with user_errors():
+        train(train_cfg, Path(HydraConfig.get().runtime.output_dir))
 
 
 if __name__ == "__main__":

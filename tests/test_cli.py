@@ -1,0 +1,81 @@
+"""The scripts report bad input as one line, ``error: <message>``, with exit code 2.
+
+One case per script runs as a subprocess (each fails before an env is built, but spends
+seconds importing torch and ManiSkill, so they start together); the other library errors
+go through the same :func:`mcb_maniskill.cli.user_errors` in-process.
+"""
+
+from __future__ import annotations
+
+import os
+import subprocess
+import sys
+from pathlib import Path
+
+import pytest
+
+from mcb_maniskill.checkpoint import CHECKPOINT
+from mcb_maniskill.cli import user_errors
+from mcb_maniskill.config import TrainConfig
+from mcb_maniskill.trainer import train
+
+SCRIPTS = Path(__file__).parents[1] / "scripts"
+
+CASES = {
+    "unknown_method": ("train.py", ["method=nope"], "unknown method 'nope'"),
+    "missing_checkpoint": ("eval.py", ["checkpoint={tmp}/missing.pt"], "checkpoint not found"),
+    "missing_report_dir": ("report.py", ["{tmp}/no_sweep"], "does not exist"),
+}
+
+
+@pytest.fixture(scope="module")
+def results(tmp_path_factory) -> dict[str, subprocess.CompletedProcess]:
+    """Each case's finished script, plus ``full_error``: the first case under
+    ``HYDRA_FULL_ERROR=1``."""
+    tmp = tmp_path_factory.mktemp("cli")
+    jobs = {}
+    for name, (script, args, _) in [*CASES.items(), ("full_error", CASES["unknown_method"])]:
+        cmd = [sys.executable, str(SCRIPTS / script), *(a.format(tmp=tmp) for a in args)]
+        if script != "report.py":
+            cmd.append(f"hydra.run.dir={tmp / name}")
+        env = dict(os.environ, HYDRA_FULL_ERROR="1" if name == "full_error" else "0")
+        jobs[name] = subprocess.Popen(
+            cmd, cwd=tmp, env=env, stdout=subprocess.PIPE, stderr=subprocess.PIPE, text=True
+        )
+    done = {}
+    for name, job in jobs.items():
+        out, err = job.communicate(timeout=300)
+        done[name] = subprocess.CompletedProcess(job.args, job.returncode, out, err)
+    return done
+
+
+@pytest.mark.parametrize("name", CASES)
+def test_bad_input_is_one_error_line_with_exit_code_2(results, name):
+    proc = results[name]
+    assert proc.returncode == 2, proc.stderr
+    assert "Traceback" not in proc.stderr
+    (line,) = proc.stderr.splitlines()
+    assert line.startswith("error: ") and CASES[name][2] in line
+
+
+@pytest.mark.parametrize(
+    "overrides, message",
+    [
+        ({"method": "custom", "collision_budget": 0}, "collision_budget must be >= 1, got 0"),
+        ({}, "already holds a run; pass resume=true"),
+    ],
+)
+def test_train_errors_become_one_line(tmp_path, capsys, overrides, message):
+    (tmp_path / CHECKPOINT).write_bytes(b"")  # a run directory that already holds a run
+    with pytest.raises(SystemExit) as exit_info, user_errors():
+        train(TrainConfig(**overrides), tmp_path)
+    assert exit_info.value.code == 2
+    (line,) = capsys.readouterr().err.splitlines()
+    assert line.startswith("error: ") and message in line
+
+
+def test_hydra_full_error_shows_the_traceback(results):
+    proc = results["full_error"]
+    assert proc.returncode == 1
+    assert "Traceback" in proc.stderr
+    assert "ValueError: unknown method 'nope'" in proc.stderr
