@@ -5,7 +5,8 @@ Usage: python scripts/report.py DIR [--out OUT]   (default OUT: DIR/report)
 The runs below DIR (at any depth) are grouped into conditions (task pair, contact model and
 every other setting but method, K, tau, seed, run length and logging). One condition: its
 report is OUT/report.md; several: OUT/<condition>/report.md each. OUT also gets claims.md,
-claims.csv and index.md. Bad input raises ReportError.
+claims.csv and index.md. Bad input is one line, ``error: <message>``, with exit code 2
+(``main`` itself raises :class:`~mcb_maniskill.report.ReportError`, a ValueError).
 """
 
 from __future__ import annotations
@@ -14,6 +15,7 @@ import argparse
 import logging
 from pathlib import Path
 
+from mcb_maniskill.cli import user_errors
 from mcb_maniskill.report import report_sweep
 
 
@@ -29,4 +31,5 @@ def main(argv: list[str] | None = None) -> int:
 
 
 if __name__ == "__main__":
-    raise SystemExit(main())
+    with user_errors():
+        raise SystemExit(main())

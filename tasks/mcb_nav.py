@@ -98,6 +98,15 @@ class MCBNavEnv(BaseEnv):
 
     **Termination:** ``terminated = success | budget_exhausted``; truncation at 200 steps.
 
+    **Contact models** (``contact_model``): ``"slide"`` (default) is PhysX's contact, so a
+    base pressed against an obstacle slides and turns along it. ``"stall"`` is Stage's:
+    on a step whose event is a collision the base is put back to its planar pose from
+    before the step, with zero velocity, within the same ``step()``. The step still counts
+    towards K and is penalised; its observation, LiDAR, reward, ``heading`` and ``pose``
+    come from the restored pose; start, goal and layout stay; it is never a success.
+    Under K = 1 both models give the same training data (the episode ends at the first
+    collision, and its terminal next state is never bootstrapped).
+
     **Defaults and why:**
     - control at 5 Hz (0.2 s, at most 0.1 m per step), physics at 20 Hz: 200 steps are
       40 s, room for a detour across the 7 m x 7 m arena at the 0.5 m/s top speed, and
@@ -134,6 +143,7 @@ class MCBNavEnv(BaseEnv):
     PROGRESS_SCALE = 5.0
     CONTACT_FORCE_THRESHOLD = 1.0
     PENETRATION_TOLERANCE = 0.005
+    CONTACT_MODELS = ("slide", "stall")
 
     def __init__(
         self,
@@ -144,6 +154,7 @@ class MCBNavEnv(BaseEnv):
         lidar_range: float = 4.0,
         layout_seed: int = 0,
         layout_offset: int = 0,
+        contact_model: str = "slide",
         **kwargs,
     ):
         if isinstance(collision_budget, bool) or int(collision_budget) != collision_budget:
@@ -158,6 +169,10 @@ class MCBNavEnv(BaseEnv):
             raise ValueError(
                 f"layout_seed and layout_offset must be >= 0, got {layout_seed}, {layout_offset}"
             )
+        if contact_model not in self.CONTACT_MODELS:
+            raise ValueError(
+                f"unknown contact_model {contact_model!r}; use one of {list(self.CONTACT_MODELS)}"
+            )
         if robot_uids not in self.SUPPORTED_ROBOTS:
             raise ValueError(f"unknown robot {robot_uids!r}; supported: {self.SUPPORTED_ROBOTS}")
         self.collision_budget = int(collision_budget)
@@ -165,6 +180,7 @@ class MCBNavEnv(BaseEnv):
         self.lidar_range = float(lidar_range)
         self.layout_seed = int(layout_seed)
         self.layout_offset = int(layout_offset)
+        self.contact_model = contact_model
         super().__init__(*args, robot_uids=robot_uids, **kwargs)
 
     @property
@@ -294,14 +310,44 @@ class MCBNavEnv(BaseEnv):
     def _step_action(self, action):
         """Simulate one control step, then compute its events (after ManiSkill has fetched
         the GPU state). Only ``step()`` gets here, so resets never count collisions."""
+        before = self.agent.pose2d if self.contact_model == "stall" else None
         action = super()._step_action(action)
-        self._step_pose = self.agent.pose2d
-        self._update_events(self._step_pose)
+        pose = self.agent.pose2d
+        collision = self._collision(self._gap(pose))
+        if before is not None:
+            pose = self._stall(collision, before, pose)
+        self._step_pose = pose
+        self._update_events(pose, collision)
         return action
 
-    def _update_events(self, pose: torch.Tensor) -> None:
+    def _stall(
+        self, collision: torch.Tensor, before: torch.Tensor, pose: torch.Tensor
+    ) -> torch.Tensor:
+        """Stage-like stall: put every base that collided in this step back to its planar
+        pose ``before`` the step, at rest, and return the poses after the step.
+
+        Masked writes over the whole batch (no loop over envs); on the GPU they are applied
+        to PhysX and fetched back, so links, velocities and the next step start from the
+        restored state. The CPU backend (one env per process) skips the writes when nothing
+        collided.
+        """
+        if not self.gpu_sim_enabled and not collision.any():
+            return pose
+        hit = collision[:, None]
+        robot = self.agent.robot
+        restored = torch.where(hit, before, pose)
+        robot.set_qpos(restored)
+        robot.set_qvel(torch.where(hit, 0.0, robot.get_qvel()))
+        if self.gpu_sim_enabled:
+            self.scene._gpu_apply_all()
+            self.scene.px.gpu_update_articulation_kinematics()
+            self.scene._gpu_fetch_all()
+        return restored
+
+    def _update_events(self, pose: torch.Tensor, collision: torch.Tensor) -> None:
+        """The step's events from the base's pose at the end of the step (after a stall,
+        the restored pose) and its collision flags."""
         distance = torch.linalg.vector_norm(self.goal - pose[:, :2], dim=-1)
-        collision = self._collision(self._gap(pose))
         self.collision_count = self.collision_count + collision
         exhausted = collision & (self.collision_count >= self.collision_budget)
         self._events = dict(

@@ -7,8 +7,6 @@ import importlib.util
 import json
 import logging
 import math
-import subprocess
-import sys
 from pathlib import Path
 
 import numpy as np
@@ -56,7 +54,7 @@ def write_run(
     cfg_path.write_text(
         f"method: {method}\nseed: {seed}\ncollision_budget: {budget}\n"
         f"pf_tau_deg: {'null' if tau is None else tau}\nenv_id: {env_id}\n"
-        f"total_steps: {total_steps}\n"
+        f"total_steps: {total_steps}\neval_every: {STEPS[0]}\n"
     )
     with (run_dir / "eval.csv").open("w", newline="") as f:
         writer = csv.writer(f)
@@ -324,14 +322,8 @@ def test_cli_errors_without_runs(tmp_path, kind, message):
         sweep.mkdir()
     elif kind == "file":
         sweep.write_text("")
-    proc = subprocess.run(
-        [sys.executable, str(ROOT / "scripts" / "report.py"), str(sweep)],
-        capture_output=True,
-        text=True,
-        check=False,
-    )
-    assert proc.returncode == 2
-    assert message in proc.stderr
+    with pytest.raises(report.ReportError, match=message):
+        load_cli().main([str(sweep)])
     assert not (sweep / "report").exists()
 
 

@@ -1,0 +1,277 @@
+"""The paper's claims, checked condition by condition: ``claims.csv`` and ``claims.md``.
+
+Every claim is an *effect* oriented so that a value > 0 is the paper's side, with the size
+``p >= 0`` that the paper claims for it (:data:`PAPER`; 0 where it states a direction or a
+bound only). Our 95 % bootstrap interval ``[lo, hi]`` of the effect (:mod:`.stats`) decides:
+
+- ``reproduced``: ``lo > 0`` and ``hi >= p``;
+- ``not reproduced``: ``hi < p`` or ``hi <= 0``;
+- ``inconclusive``: otherwise, and wherever there is no interval.
+
+A claim whose runs a condition lacks gives no row for it.
+"""
+
+from __future__ import annotations
+
+import math
+from collections.abc import Callable, Iterator, Sequence
+from dataclasses import dataclass
+from pathlib import Path
+
+import numpy as np
+
+from .conditions import Condition
+from .runs import BASELINE, env_ids, method_label
+from .stats import (
+    FINAL_SR,
+    STEPS_MEASURES,
+    Interval,
+    Samples,
+    bootstrap_interval,
+    mean,
+    range_reduction,
+)
+from .tables import Column, Table
+
+REPRODUCED, NOT_REPRODUCED, INCONCLUSIVE = "reproduced", "not reproduced", "inconclusive"
+
+
+@dataclass(frozen=True)
+class PaperNumbers:
+    """The paper's numbers that the claims are checked against (Stage, 10 seeds per method).
+
+    Families: ``training`` is its Env_1 (our training family of the pair), ``unseen`` its Env_2.
+    """
+
+    min_step_reduction: dict[str, float]  # method -> smallest reduction vs SCR of the steps to
+    # 50 / 70 / 80 % SR over both families ("at least 36.7 % earlier")
+    final_sr: dict[tuple[str, str], float]  # (method, family) -> final SR (main table)
+    sr_range: dict[tuple[float | None, str], float]  # (tau, family) -> final-SR range over
+    # K in {2, 3, 5, 10, 50} (robustness table; tau None: without the filter)
+    stored_ratio_bound: float  # "stored collision ratio below 1 % even when K = 50" (PF3)
+    stored_ratio_k50_pf3: float  # its replay table's value at K = 50
+
+
+PAPER = PaperNumbers(
+    min_step_reduction={"MCB-K2": 0.367, "MCB-K2-PF3": 0.278},
+    final_sr={
+        ("SCR", "training"): 0.93,
+        ("MCB-K2", "training"): 0.96,
+        ("MCB-K2-PF3", "training"): 0.96,
+        ("SCR", "unseen"): 0.74,
+        ("MCB-K2", "unseen"): 0.80,
+        ("MCB-K2-PF3", "unseen"): 0.81,
+    },
+    sr_range={
+        (None, "training"): 0.072,
+        (None, "unseen"): 0.094,
+        (0.5, "training"): 0.018,
+        (0.5, "unseen"): 0.020,
+        (1.0, "training"): 0.030,
+        (1.0, "unseen"): 0.030,
+        (2.0, "training"): 0.016,
+        (2.0, "unseen"): 0.018,
+        (3.0, "training"): 0.030,
+        (3.0, "unseen"): 0.046,
+        (10.0, "training"): 0.024,
+        (10.0, "unseen"): 0.036,
+    },
+    stored_ratio_bound=0.01,
+    stored_ratio_k50_pf3=0.0067,
+)
+
+DECISION_RULE = """\
+Each claim is an effect oriented so that a positive value is the paper's side (MCB needs fewer
+steps, ends higher, the filter narrows the range, the ratio stays below the bound), and *p* is
+the size the paper claims for it: its smallest reduction of the steps to 50 / 70 / 80 % SR
+(36.7 % for MCB-K2, 27.8 % for MCB-K2-PF3), the final-SR difference of its main table, the
+range reduction of its robustness table for that τ; *p* = 0 where the paper states only a
+direction (small K above large K, K = 50 below SCR) or a bound (stored ratio below 1 %).
+With [lo, hi] our 95 % bootstrap interval of the effect (percentile bootstrap over seeds,
+stratified by method, 9,999 resamples, fixed seed):
+
+- **reproduced**: lo > 0 and hi ≥ p: the interval excludes no effect, lies on the paper's
+  side and does not exclude the paper's size;
+- **not reproduced**: hi < p or hi ≤ 0: the interval excludes the paper's size, or lies at
+  or beyond no effect;
+- **inconclusive**: otherwise (lo ≤ 0 < hi and hi ≥ p: no effect and the paper's size both
+  fit), and wherever a method involved has fewer than two seeds (no interval).
+
+*ours*, *ci_low* and *ci_high* are the effect and its interval in % (relative reduction of
+mean steps vs SCR; runs that never reach a threshold count as their length + eval_every) or
+percentage points (differences of mean final SR, of SR ranges over the K both settings ran),
+except for the stored-ratio claim, where they are the mean stored collision ratio (%) itself
+and the effect is 1 % minus it. A claim that a condition has no runs for is left out."""
+
+
+@dataclass(frozen=True)
+class ClaimRow:
+    """One paper claim in one condition; ``ours`` and the interval in the claim's unit."""
+
+    claim: str
+    condition: str
+    paper: str
+    ours: float
+    ci_low: float
+    ci_high: float
+    verdict: str
+
+
+def verdict(effect: Interval, claimed: float = 0.0) -> str:
+    """The decision rule: ``effect`` > 0 is the paper's side, ``claimed`` (>= 0) its size."""
+    if math.isnan(effect.low) or math.isnan(effect.high):
+        return INCONCLUSIVE
+    if effect.high < claimed or effect.high <= 0:
+        return NOT_REPRODUCED
+    return REPRODUCED if effect.low > 0 else INCONCLUSIVE
+
+
+def _row(
+    claim: str, condition: Condition, paper: str, effect: Interval, claimed: float
+) -> ClaimRow:
+    """A row whose shown value is the effect itself, in % or percentage points."""
+    shown = effect.scaled(100.0)
+    return ClaimRow(
+        claim,
+        condition.name,
+        paper,
+        shown.estimate,
+        shown.low,
+        shown.high,
+        verdict(effect, claimed),
+    )
+
+
+def _families(condition: Condition) -> Iterator[tuple[str, Samples]]:
+    for env_id in env_ids(condition.runs):
+        yield condition.family(env_id), Samples.of(condition.runs, env_id)
+
+
+def _unfiltered_budgets(condition: Condition) -> list[int]:
+    return sorted({r.budget for r in condition.runs if r.tau is None and r.budget >= 2})
+
+
+def earlier_claims(condition: Condition) -> Iterator[ClaimRow]:
+    """MCB-K2 and MCB-K2-PF3 reach 50 / 70 / 80 % SR in fewer steps than SCR."""
+    for method, claimed in PAPER.min_step_reduction.items():
+        for family, samples in _families(condition):
+            for measure in STEPS_MEASURES:
+                c = samples.comparison(measure, method, BASELINE)
+                if c is not None:
+                    claim = (
+                        f"{method} reaches {measure.threshold:.0%} SR in fewer steps than "
+                        f"SCR, {family} family (reduction of mean steps, %)"
+                    )
+                    yield _row(claim, condition, f"≥ {100 * claimed:.1f}", c.effect, claimed)
+
+
+def final_sr_claims(condition: Condition) -> Iterator[ClaimRow]:
+    """MCB-K2 ends with a higher final SR than SCR."""
+    for family, samples in _families(condition):
+        c = samples.comparison(FINAL_SR, "MCB-K2", BASELINE)
+        if c is not None:
+            mcb, scr = PAPER.final_sr["MCB-K2", family], PAPER.final_sr[BASELINE, family]
+            paper = f"{100 * (mcb - scr):+.1f} ({mcb:.2f} vs {scr:.2f})"
+            claim = f"MCB-K2 ends with a higher SR than SCR, {family} family (final SR, pp)"
+            yield _row(claim, condition, paper, c.effect, mcb - scr)
+
+
+def budget_claims(condition: Condition) -> Iterator[ClaimRow]:
+    """The smallest K ends above the largest K, and K = 50 ends below SCR (no filter)."""
+    labels = [method_label("custom", k, None) for k in _unfiltered_budgets(condition)]
+    for family, samples in _families(condition):
+        c = samples.comparison(FINAL_SR, labels[0], labels[-1]) if len(labels) >= 2 else None
+        if c is not None:
+            claim = f"{c.method} ends with a higher SR than {c.baseline}, {family} family (pp)"
+            yield _row(claim, condition, "> 0", c.effect, 0.0)
+        c = samples.comparison(FINAL_SR, BASELINE, "MCB-K50")
+        if c is not None:
+            claim = f"MCB-K50 ends with a lower SR than SCR, {family} family (SCR minus it, pp)"
+            yield _row(claim, condition, "> 0", c.effect, 0.0)
+
+
+def filter_range_claims(condition: Condition) -> Iterator[ClaimRow]:
+    """The pose filter narrows the range of the final SR over K (the same K with and without)."""
+    taus = sorted({r.tau for r in condition.runs if r.tau is not None})
+    for tau in taus:
+        for family, samples in _families(condition):
+            final = {m: v for (m, key), v in samples.values.items() if key == FINAL_SR.key}
+            budgets = [
+                k
+                for k in _unfiltered_budgets(condition)
+                if method_label("custom", k, None) in final
+                and method_label("custom", k, tau) in final
+            ]
+            if len(budgets) < 2:
+                continue
+            groups = [final[method_label("custom", k, t)] for t in (None, tau) for k in budgets]
+            effect = bootstrap_interval(groups, range_reduction(len(budgets)))
+            before, after = PAPER.sr_range.get((None, family)), PAPER.sr_range.get((tau, family))
+            claimed = 0.0 if after is None else before - after
+            paper = (
+                "> 0"
+                if after is None
+                else f"{100 * claimed:.1f} ({100 * before:.1f} → {100 * after:.1f})"
+            )
+            ks = ", ".join(map(str, budgets))
+            claim = (
+                f"PF{tau:g} narrows the final-SR range over K = {ks}, {family} family "
+                "(range without minus with the filter, pp)"
+            )
+            yield _row(claim, condition, paper, effect, claimed)
+
+
+def stored_ratio_claims(condition: Condition) -> Iterator[ClaimRow]:
+    """MCB-K50-PF3 keeps the stored collision ratio below 1 %."""
+    ratios = [
+        r.replay["stored_collision_ratio"]
+        for r in condition.runs
+        if r.budget == 50 and r.tau == 3.0 and r.replay is not None
+    ]
+    if not ratios:
+        return
+    ratio = bootstrap_interval([np.array(ratios)], mean)
+    bound = PAPER.stored_ratio_bound
+    effect = Interval(bound - ratio.estimate, bound - ratio.high, bound - ratio.low)
+    shown = ratio.scaled(100.0)
+    paper = f"{100 * PAPER.stored_ratio_k50_pf3:.2f} (< {100 * bound:g})"
+    claim = "MCB-K50-PF3 stores under 1 % collision transitions (stored collision ratio, %)"
+    yield ClaimRow(
+        claim, condition.name, paper, shown.estimate, shown.low, shown.high, verdict(effect)
+    )
+
+
+CLAIMS: tuple[Callable[[Condition], Iterator[ClaimRow]], ...] = (
+    earlier_claims,
+    final_sr_claims,
+    budget_claims,
+    filter_range_claims,
+    stored_ratio_claims,
+)
+"""Each claim kind's rows for one condition, in the order of the claims table."""
+
+
+def evaluate_claims(conditions: Sequence[Condition]) -> list[ClaimRow]:
+    """Every claim's row in every condition that has its runs, claim by claim."""
+    rows = [row for condition in conditions for kind in CLAIMS for row in kind(condition)]
+    order = {claim: i for i, claim in enumerate(dict.fromkeys(r.claim for r in rows))}
+    return sorted(rows, key=lambda r: order[r.claim])
+
+
+def claims_table(rows: Sequence[ClaimRow]) -> Table:
+    keys = ("claim", "condition", "paper", "ours", "ci_low", "ci_high", "verdict")
+    cols = tuple(Column(k, k, 2) for k in keys)
+    cells = [tuple(getattr(r, k) for k in keys) for r in rows]
+    return Table("claims", "The paper's claims, condition by condition", cols, cells)
+
+
+def write_claims(rows: Sequence[ClaimRow], out_dir: Path) -> Path:
+    """``claims.csv`` and ``claims.md`` (the decision rule, then the table) in ``out_dir``."""
+    table = claims_table(rows)
+    table.write(out_dir)
+    path = out_dir / "claims.md"
+    path.write_text(
+        f"# {table.title}\n\n## Decision rule\n\n{DECISION_RULE}\n\n"
+        f"## Claims\n\n{table.to_markdown()}\n"
+    )
+    return path

@@ -1,0 +1,255 @@
+"""Few-seed statistics: 95 % bootstrap intervals over seeds and the probability of improvement.
+
+Every interval is a percentile bootstrap from :func:`scipy.stats.bootstrap` with
+:data:`N_RESAMPLES` resamples and a generator seeded with :data:`BOOTSTRAP_SEED` for each
+interval, so that a report is the same on every run. The bootstrap is stratified by method:
+the seeds of each method are resampled within that method (``paired=False``), never pooled.
+An interval needs at least two seeds in every method it involves; with fewer it is NaN.
+The percentile method (rather than BCa) stays defined when every resample gives the same value,
+as it does for a method whose seeds all reach SR 1.
+
+Per run and evaluation env, the measures (:data:`MEASURES`) are:
+
+- steps to reach 50 / 70 / 80 % SR. A run that never reaches the threshold is *censored*: it
+  counts as its last evaluation step plus its ``eval_every``, the earliest step it could still
+  have reached it at, so a mean over censored runs is a lower bound and the tables count them;
+- the final SR, at the run's last evaluation;
+- the early-window AUC: the normalised area under the SR curve over the first
+  :data:`EARLY_FRACTION` of training, i.e. the mean SR over the evaluation steps in (0, W] with
+  W = 40 % of the shortest run compared (its last evaluation step), the same W for every method.
+
+A comparison of method X with a baseline B has an *effect* (> 0 favours X): the relative
+reduction of mean steps ``1 - mean(X) / mean(B)`` for steps, the difference of means for SR and
+AUC; and the probability of improvement P(X > B), the probability that a random seed of X does
+better than a random seed of B (Mann-Whitney, ties count 1/2).
+"""
+
+from __future__ import annotations
+
+import math
+from collections.abc import Callable, Sequence
+from dataclasses import dataclass
+
+import numpy as np
+import scipy.stats
+
+from .runs import BASELINE, THRESHOLDS, Curve, Run, by_method, curves_in, env_ids
+
+CONFIDENCE = 0.95
+N_RESAMPLES = 9_999
+BOOTSTRAP_SEED = 0
+EARLY_FRACTION = 0.4
+
+Statistic = Callable[..., np.ndarray]  # statistic(*samples, axis=-1), vectorised over resamples
+
+
+@dataclass(frozen=True)
+class Interval:
+    """A point estimate and its 95 % bootstrap interval (NaN bounds without one)."""
+
+    estimate: float
+    low: float
+    high: float
+
+    def scaled(self, factor: float) -> Interval:
+        return Interval(self.estimate * factor, self.low * factor, self.high * factor)
+
+
+def bootstrap_interval(samples: Sequence[Sequence[float]], statistic: Statistic) -> Interval:
+    """``statistic`` of the samples with its stratified percentile bootstrap interval."""
+    data = tuple(np.asarray(s, dtype=float) for s in samples)
+    if any(d.size == 0 for d in data):
+        return Interval(math.nan, math.nan, math.nan)
+    estimate = float(statistic(*data, axis=-1))
+    if any(d.size < 2 for d in data):
+        return Interval(estimate, math.nan, math.nan)
+    result = scipy.stats.bootstrap(
+        data,
+        statistic,
+        n_resamples=N_RESAMPLES,
+        vectorized=True,
+        paired=False,
+        axis=-1,
+        confidence_level=CONFIDENCE,
+        method="percentile",
+        rng=np.random.default_rng(BOOTSTRAP_SEED),
+    )
+    ci = result.confidence_interval
+    return Interval(estimate, float(ci.low), float(ci.high))
+
+
+def mean(x: np.ndarray, axis: int = -1) -> np.ndarray:
+    return np.mean(x, axis=axis)
+
+
+def mean_difference(x: np.ndarray, base: np.ndarray, axis: int = -1) -> np.ndarray:
+    return np.mean(x, axis=axis) - np.mean(base, axis=axis)
+
+
+def relative_reduction(x: np.ndarray, base: np.ndarray, axis: int = -1) -> np.ndarray:
+    return 1.0 - np.mean(x, axis=axis) / np.mean(base, axis=axis)
+
+
+def prob_greater(x: np.ndarray, y: np.ndarray, axis: int = -1) -> np.ndarray:
+    """P(a random element of ``x`` > one of ``y``), ties counting 1/2."""
+    a = np.moveaxis(x, axis, -1)[..., :, None]
+    b = np.moveaxis(y, axis, -1)[..., None, :]
+    return np.mean((a > b) + 0.5 * (a == b), axis=(-2, -1))
+
+
+def range_reduction(n_first: int) -> Statistic:
+    """Statistic of ``n_first + m`` samples: the range (max - min) of the means of the first
+    ``n_first`` minus the range of the means of the others."""
+
+    def statistic(*samples: np.ndarray, axis: int = -1) -> np.ndarray:
+        means = np.stack([np.mean(s, axis=axis) for s in samples])
+        first, rest = means[:n_first], means[n_first:]
+        return np.ptp(first, axis=0) - np.ptp(rest, axis=0)
+
+    return statistic
+
+
+@dataclass(frozen=True)
+class Measure:
+    """A per-run number in one env: steps to an SR threshold, the final SR or the early AUC."""
+
+    key: str
+    label: str
+    higher_is_better: bool
+    threshold: float | None = None
+
+    def value(self, run: Run, curve: Curve, window_end: float) -> tuple[float, bool]:
+        """The run's value and whether it is censored (a threshold never reached)."""
+        if self.threshold is not None:
+            step = curve.first_step_reaching(self.threshold)
+            if step is None:
+                return float(curve.steps[-1] + run.eval_every), True
+            return float(step), False
+        if self.key == "final_sr":
+            return curve.final("sr"), False
+        early = (curve.steps > 0) & (curve.steps <= window_end)
+        return (float(curve.metrics["sr"][early].mean()) if early.any() else math.nan), False
+
+
+STEPS_MEASURES = tuple(
+    Measure(f"steps_{t * 100:.0f}", f"steps to {t:.0%} SR", False, t) for t in THRESHOLDS
+)
+FINAL_SR = Measure("final_sr", "final SR", True)
+EARLY_AUC = Measure("early_auc", "early-window AUC", True)
+MEASURES = (*STEPS_MEASURES, FINAL_SR, EARLY_AUC)
+
+
+def early_window_end(runs: Sequence[Run], env_id: str) -> float:
+    """End W of the early window in ``env_id``: :data:`EARLY_FRACTION` of the shortest run."""
+    return EARLY_FRACTION * min(int(c.steps[-1]) for c in curves_in(runs, env_id))
+
+
+@dataclass(frozen=True)
+class Estimate:
+    """A measure's mean over one method's seeds in one env."""
+
+    measure: Measure
+    method: str
+    env_id: str
+    runs: int
+    censored: int
+    value: Interval
+
+
+@dataclass(frozen=True)
+class Comparison:
+    """Method vs baseline on one measure in one env; ``effect`` > 0 favours the method (a
+    relative reduction for steps, a difference of means otherwise)."""
+
+    measure: Measure
+    method: str
+    baseline: str
+    env_id: str
+    effect: Interval
+    improvement: Interval  # P(a seed of method does better than a seed of baseline)
+
+
+@dataclass(frozen=True)
+class Samples:
+    """Each measure's per-seed values for every method in one env, ``window_end`` the end of
+    the early window."""
+
+    env_id: str
+    window_end: float
+    values: dict[tuple[str, str], np.ndarray]  # (method, measure key) -> values by seed
+    censored: dict[tuple[str, str], int]
+
+    @classmethod
+    def of(cls, runs: Sequence[Run], env_id: str) -> Samples:
+        evaluated = [r for r in runs if env_id in r.curves]
+        window_end = early_window_end(runs, env_id)
+        values, censored = {}, {}
+        for method, same in by_method(evaluated).items():
+            same = sorted(same, key=lambda r: r.seed)
+            for measure in MEASURES:
+                pairs = [measure.value(r, r.curves[env_id], window_end) for r in same]
+                found = np.array([v for v, _ in pairs if not math.isnan(v)])
+                if found.size:
+                    values[method, measure.key] = found
+                    censored[method, measure.key] = sum(c for _, c in pairs)
+        return cls(env_id, window_end, values, censored)
+
+    def methods(self) -> list[str]:
+        return list(dict.fromkeys(m for m, _ in self.values))
+
+    def estimate(self, measure: Measure, method: str) -> Estimate | None:
+        x = self.values.get((method, measure.key))
+        if x is None:
+            return None
+        censored = self.censored[method, measure.key]
+        return Estimate(
+            measure, method, self.env_id, x.size, censored, bootstrap_interval([x], mean)
+        )
+
+    def comparison(self, measure: Measure, method: str, baseline: str) -> Comparison | None:
+        """``method`` vs ``baseline``, or None when either has no value for ``measure``."""
+        x = self.values.get((method, measure.key))
+        base = self.values.get((baseline, measure.key))
+        if x is None or base is None:
+            return None
+        sign = 1.0 if measure.higher_is_better else -1.0
+        effect = mean_difference if measure.higher_is_better else relative_reduction
+        return Comparison(
+            measure,
+            method,
+            baseline,
+            self.env_id,
+            bootstrap_interval([x, base], effect),
+            bootstrap_interval([sign * x, sign * base], prob_greater),
+        )
+
+
+def _samples_by_env(runs: Sequence[Run]) -> list[Samples]:
+    return [Samples.of(runs, env_id) for env_id in env_ids(runs)]
+
+
+def estimates(runs: Sequence[Run], measures: Sequence[Measure] = MEASURES) -> list[Estimate]:
+    """Each measure's interval per method and env (methods in the paper's order)."""
+    by_env = _samples_by_env(runs)
+    return [
+        e
+        for method in by_method(runs)
+        for samples in by_env
+        for e in (samples.estimate(m, method) for m in measures)
+        if e is not None
+    ]
+
+
+def comparisons(
+    runs: Sequence[Run], measures: Sequence[Measure] = MEASURES, baseline: str = BASELINE
+) -> list[Comparison]:
+    """Every method but ``baseline`` against it, per measure and env."""
+    by_env = _samples_by_env(runs)
+    return [
+        c
+        for method in by_method(runs)
+        if method != baseline
+        for samples in by_env
+        for c in (samples.comparison(m, method, baseline) for m in measures)
+        if c is not None
+    ]

@@ -1,0 +1,151 @@
+"""The paper's summaries over seeds: final metrics, steps to a threshold, SR range over K,
+replay statistics.
+
+Means and standard deviations are over runs (population std, ``ddof=0``); the SR range over K
+uses the MCB budgets K >= 2 only, as in the paper (K = 1 is the SCR baseline).
+"""
+
+from __future__ import annotations
+
+import logging
+import math
+from collections.abc import Iterable, Sequence
+from dataclasses import dataclass
+
+import numpy as np
+
+from .runs import (
+    BASELINE,
+    METRICS,
+    REPLAY_KEYS,
+    THRESHOLDS,
+    Run,
+    by_method_and_env,
+    curves_in,
+    env_ids,
+    group,
+    tau_key,
+)
+
+logger = logging.getLogger(__name__)
+
+
+@dataclass(frozen=True)
+class Stat:
+    """Mean and population std of ``n`` values (NaN when ``n == 0``)."""
+
+    mean: float
+    std: float
+    n: int
+
+    @classmethod
+    def of(cls, values: Iterable[float]) -> Stat:
+        a = np.asarray(list(values), dtype=float)
+        if a.size == 0:
+            return cls(math.nan, math.nan, 0)
+        return cls(float(a.mean()), float(a.std()), int(a.size))
+
+
+@dataclass(frozen=True)
+class FinalMetrics:
+    method: str
+    env_id: str
+    metrics: dict[str, Stat]
+
+
+@dataclass(frozen=True)
+class ThresholdSteps:
+    """Steps to first reach ``threshold`` over the runs that reach it."""
+
+    method: str
+    env_id: str
+    threshold: float
+    steps: Stat
+    never: int
+    reduction: float  # (SCR - method) / SCR on the mean steps; NaN without an SCR value
+
+
+@dataclass(frozen=True)
+class SrRange:
+    tau: float | None
+    env_id: str
+    budgets: tuple[int, ...]
+    sr_range: float  # max - min of the mean final SR over ``budgets``
+
+
+@dataclass(frozen=True)
+class ReplaySummary:
+    tau: float | None
+    budget: int
+    runs: int
+    means: dict[str, float]
+
+
+def final_metrics(runs: Sequence[Run]) -> list[FinalMetrics]:
+    """Final-checkpoint SR / AV / AEL / ANS per method and env (the paper's main table)."""
+    rows = []
+    for method, env_id, same in by_method_and_env(runs):
+        curves = curves_in(same, env_id)
+        final_steps = sorted({int(c.steps[-1]) for c in curves})
+        if len(final_steps) > 1:
+            logger.warning("%s / %s: final checkpoints differ: %s", method, env_id, final_steps)
+        stats = {m: Stat.of(c.final(m) for c in curves) for m in METRICS}
+        rows.append(FinalMetrics(method, env_id, stats))
+    return rows
+
+
+def steps_to_threshold(
+    runs: Sequence[Run], thresholds: Sequence[float] = THRESHOLDS
+) -> list[ThresholdSteps]:
+    """Training steps to first reach each SR threshold per method and env, vs SCR."""
+    found: dict[tuple[str, str, float], tuple[Stat, int]] = {}
+    for method, env_id, same in by_method_and_env(runs):
+        for threshold in thresholds:
+            steps = [c.first_step_reaching(threshold) for c in curves_in(same, env_id)]
+            reached = [s for s in steps if s is not None]
+            found[method, env_id, threshold] = (Stat.of(reached), len(steps) - len(reached))
+    rows = []
+    for (method, env_id, threshold), (stat, never) in found.items():
+        base = found.get((BASELINE, env_id, threshold))
+        scr = base[0].mean if base else math.nan
+        reduction = (scr - stat.mean) / scr if scr > 0 else math.nan
+        rows.append(ThresholdSteps(method, env_id, threshold, stat, never, reduction))
+    return rows
+
+
+def final_sr_by_setting(runs: Sequence[Run]) -> dict[tuple[float | None, str], dict[int, Stat]]:
+    """Final SR per (filter setting, env) and budget K, settings and K ascending."""
+    out: dict[tuple[float | None, str], dict[int, Stat]] = {}
+    groups = group(runs, lambda r: (r.tau, r.budget))
+    for tau, budget in sorted(groups, key=lambda k: (tau_key(k[0]), k[1])):
+        for env_id in env_ids(runs):
+            srs = [c.final("sr") for c in curves_in(groups[tau, budget], env_id)]
+            if srs:
+                out.setdefault((tau, env_id), {})[budget] = Stat.of(srs)
+    return out
+
+
+def sr_range_over_k(runs: Sequence[Run], min_budget: int = 2) -> list[SrRange]:
+    """Max minus min of the mean final SR over K >= ``min_budget``, per filter setting and env.
+
+    Settings with fewer than two such budgets have no range and are left out.
+    """
+    rows = []
+    for (tau, env_id), by_budget in final_sr_by_setting(runs).items():
+        budgets = tuple(k for k in by_budget if k >= min_budget)
+        if len(budgets) < 2:
+            continue
+        means = [by_budget[k].mean for k in budgets]
+        rows.append(SrRange(tau, env_id, budgets, max(means) - min(means)))
+    return rows
+
+
+def replay_summary(runs: Sequence[Run]) -> list[ReplaySummary]:
+    """Mean replay statistics over seeds per filter setting and budget K."""
+    groups = group((r for r in runs if r.replay is not None), lambda r: (r.tau, r.budget))
+    rows = []
+    for tau, budget in sorted(groups, key=lambda k: (tau_key(k[0]), k[1])):
+        same = groups[tau, budget]
+        means = {key: float(np.mean([r.replay[key] for r in same])) for key in REPLAY_KEYS}
+        rows.append(ReplaySummary(tau, budget, len(same), means))
+    return rows

@@ -1,0 +1,151 @@
+"""Writing reports: one per condition, the claims table and an index over the conditions.
+
+``report_sweep(DIR, OUT)`` groups the runs below ``DIR`` into conditions. A directory of one
+condition gets its report in ``OUT`` itself (``OUT/report.md`` and the tables and figures
+beside it); several get one each in ``OUT/<condition>/``. Either way ``OUT`` also receives
+``claims.csv``, ``claims.md`` and ``index.md`` (the conditions, linked to their reports).
+"""
+
+from __future__ import annotations
+
+import logging
+import os
+from collections.abc import Callable, Sequence
+from pathlib import Path
+
+from .claims import evaluate_claims, write_claims
+from .conditions import NAMED_FIELDS, Condition, load_conditions, single_condition
+from .figures import plot_k_ablation, plot_learning_curves, plot_steps_to_threshold
+from .runs import Run, by_method, env_ids
+from .summaries import final_metrics, replay_summary, sr_range_over_k, steps_to_threshold
+from .tables import (
+    Table,
+    final_metrics_table,
+    replay_table,
+    runs_table,
+    sr_curves_table,
+    sr_intervals_table,
+    sr_range_table,
+    steps_intervals_table,
+    steps_to_threshold_table,
+)
+
+logger = logging.getLogger(__name__)
+
+Plot = tuple[str, str, Callable[[Path], bool]]  # file name, title, plot(path) -> drawn
+
+
+def _tables(runs: Sequence[Run]) -> list[Table]:
+    return [
+        runs_table(runs),
+        final_metrics_table(final_metrics(runs)),
+        steps_to_threshold_table(steps_to_threshold(runs)),
+        steps_intervals_table(runs),
+        sr_intervals_table(runs),
+        sr_range_table(sr_range_over_k(runs)),
+        replay_table(replay_summary(runs)),
+        *(sr_curves_table(runs, env_id) for env_id in env_ids(runs)),
+    ]
+
+
+def _figures(runs: Sequence[Run]) -> list[Plot]:
+    thresholds = steps_to_threshold(runs)
+    figures: list[Plot] = [
+        (
+            f"curves_{env_id}.png",
+            f"Learning curves in {env_id} (mean ± std over seeds)",
+            lambda p, e=env_id: plot_learning_curves(runs, e, p),
+        )
+        for env_id in env_ids(runs)
+    ]
+    return [
+        *figures,
+        (
+            "steps_to_threshold.png",
+            "Training steps to first reach an SR threshold",
+            lambda p: plot_steps_to_threshold(thresholds, p),
+        ),
+        (
+            "k_ablation.png",
+            "Final SR against collision budget K",
+            lambda p: plot_k_ablation(runs, p),
+        ),
+    ]
+
+
+def _intro(condition: Condition, source: Path | None) -> str:
+    runs = f"{len(condition.runs)} runs" + (f" from `{source}`" if source is not None else "")
+    setting = ", ".join(f"`{k}={condition.setting.get(k)}`" for k in NAMED_FIELDS)
+    text = f"# MCB sweep report\n\n{runs}; condition `{condition.name}` ({setting}).\n"
+    if condition.shared:
+        paths = ", ".join(f"`{r.path}`" for r in condition.shared)
+        text += (
+            f"\n{len(condition.shared)} K = 1 runs come from another contact model ({paths}): "
+            "a K = 1 episode ends at its first collision, so the contact model cannot act on it.\n"
+        )
+    return text
+
+
+def write_condition_report(condition: Condition, out_dir: Path, source: Path | None = None) -> Path:
+    """Write one condition's tables (``.md`` + ``.csv``), PNG figures and ``report.md``."""
+    out_dir.mkdir(parents=True, exist_ok=True)
+    parts = [_intro(condition, source)]
+    for table in _tables(condition.runs):
+        table.write(out_dir)
+        csv_link = f"CSV: [{table.name}.csv]({table.name}.csv)"
+        parts.append(f"## {table.title}\n\n{table.to_markdown()}\n\n{csv_link}\n")
+    parts.append("## Figures\n")
+    for name, title, plot in _figures(condition.runs):
+        if plot(out_dir / name):
+            parts.append(f"### {title}\n\n![{title}]({name})\n")
+        else:
+            parts.append(f"### {title}\n\n_Not produced: no data._\n")
+    report = out_dir / "report.md"
+    report.write_text("\n".join(parts))
+    logger.info("wrote report to %s", report)
+    return report
+
+
+def write_report(runs: Sequence[Run], out_dir: Path, source: Path | None = None) -> Path:
+    """Write the report of ``runs``, which must form one condition, into ``out_dir``."""
+    return write_condition_report(single_condition(runs), out_dir, source)
+
+
+def _methods(condition: Condition) -> str:
+    return ", ".join(f"{m} ({len(g)})" for m, g in by_method(condition.runs).items())
+
+
+def write_index(conditions: Sequence[Condition], reports: Sequence[Path], out_dir: Path) -> Path:
+    """``index.md``: each condition with its setting, methods (runs) and report."""
+    lines = [
+        "# Conditions\n",
+        "The paper's claims in every condition: [claims.md](claims.md) "
+        "([claims.csv](claims.csv)).\n",
+        "| Condition | Task pair | Contact model | Runs | Methods (runs) | Shared K = 1 runs |",
+        "|---|---|---|---|---|---|",
+    ]
+    for condition, report in zip(conditions, reports, strict=True):
+        link = Path(os.path.relpath(report, out_dir)).as_posix()
+        lines.append(
+            f"| [{condition.name}]({link}) | {condition.train_env} | "
+            f"{condition.setting.get('contact_model')} | {len(condition.runs)} | "
+            f"{_methods(condition)} | {len(condition.shared)} |"
+        )
+    index = out_dir / "index.md"
+    index.write_text("\n".join(lines) + "\n")
+    return index
+
+
+def report_sweep(sweep_dir: Path, out_dir: Path | None = None) -> Path:
+    """Report every condition below ``sweep_dir`` into ``out_dir`` (default
+    ``sweep_dir/report``); returns the report of a single condition, else ``index.md``."""
+    conditions = load_conditions(sweep_dir)
+    out = out_dir if out_dir is not None else sweep_dir / "report"
+    single = len(conditions) == 1
+    reports = [
+        write_condition_report(c, out if single else out / c.name, sweep_dir) for c in conditions
+    ]
+    write_claims(evaluate_claims(conditions), out)
+    index = write_index(conditions, reports, out)
+    logger.info("%d conditions: %s", len(conditions), index)
+    return reports[0] if single else index
