@@ -19,7 +19,23 @@ METHODS: dict[str, tuple[int, float | None]] = {
 }
 """Method presets: name -> (collision budget K, pose-filter threshold tau in degrees)."""
 
-ENV_IDS = ("MCBNav-v0", "MCBNavUnseen-v0")
+ENV_PAIRS: dict[str, tuple[str, str]] = {
+    "MCBNav": ("MCBNav-v0", "MCBNavUnseen-v0"),
+    "MCBNavHard": ("MCBNavHard-v0", "MCBNavHardUnseen-v0"),
+}
+"""Task pairs: name -> (training family, unseen family). A run trains on one env id and
+is evaluated on env ids of the same pair (by default both)."""
+ENV_IDS = tuple(env_id for pair in ENV_PAIRS.values() for env_id in pair)
+CONTACT_MODELS = ("slide", "stall")
+"""The tasks' ``contact_model`` values (``tasks.MCBNavEnv.CONTACT_MODELS``)."""
+
+
+def env_pair(env_id: str) -> str:
+    """The name of the task pair that ``env_id`` belongs to."""
+    for name, pair in ENV_PAIRS.items():
+        if env_id in pair:
+            return name
+    raise ValueError(f"unknown env id {env_id!r}; use one of {list(ENV_IDS)}")
 
 LENGTH_AND_LOGGING_FIELDS = frozenset(
     {
@@ -40,6 +56,9 @@ checkpoint's), and a report compares runs that differ in them."""
 class TrainConfig:
     """Everything a training run reads; Hydra overrides use these flat names.
 
+    ``robot`` is the base of the training and evaluation envs (``turtlebot2``,
+    ``rect_base``, ``scout_mini``, ``go2``; see :mod:`agents.mobile_base`).
+
     ``method`` is a preset (``scr``, ``mcb_k2``, ``mcb_k2_pf3``) that fixes
     ``collision_budget`` and ``pf_tau_deg`` when they are left at null, or ``custom``
     with an explicit ``collision_budget`` (``pf_tau_deg`` null = no filter).
@@ -50,6 +69,7 @@ class TrainConfig:
     """
 
     env_id: str = "MCBNav-v0"
+    robot: str = "turtlebot2"
     seed: int = 0
     method: str = "scr"
     collision_budget: int | None = None
@@ -60,7 +80,9 @@ class TrainConfig:
     total_steps: int = 50_000
     eval_every: int = 2_500
     eval_episodes: int = 50
-    eval_env_ids: list[str] = field(default_factory=lambda: list(ENV_IDS))
+    eval_layouts: int = 1  # episodes go round-robin over the first N layouts of each env id
+    eval_env_ids: list[str] | None = None  # null: both env ids of env_id's pair
+    contact_model: str = "slide"
     eval_seed: int = 10_000
     layout_seed: int = 0
     num_beams: int = 36
@@ -77,10 +99,14 @@ class TrainConfig:
     sac: SACConfig = field(default_factory=SACConfig)
 
     def env_kwargs(self) -> dict[str, Any]:
-        """Task kwargs that the training and the evaluation envs share: the layouts and
-        the LiDAR (the policy's input size and range)."""
+        """Task kwargs that the training and the evaluation envs share: the robot, the
+        layouts, the LiDAR (the policy's input size and range) and the contact model."""
         return dict(
-            layout_seed=self.layout_seed, num_beams=self.num_beams, lidar_range=self.lidar_range
+            robot_uids=self.robot,
+            layout_seed=self.layout_seed,
+            num_beams=self.num_beams,
+            lidar_range=self.lidar_range,
+            contact_model=self.contact_model,
         )
 
 
@@ -118,9 +144,20 @@ def resolve(cfg: TrainConfig) -> TrainConfig:
         raise ValueError(f"collision_budget must be >= 1, got {cfg.collision_budget}")
     if cfg.pf_tau_deg is not None and not (cfg.pf_tau_deg >= 0 and math.isfinite(cfg.pf_tau_deg)):
         raise ValueError(f"pf_tau_deg must be a finite angle >= 0 or null, got {cfg.pf_tau_deg}")
-    for env_id in [cfg.env_id, *cfg.eval_env_ids]:
-        if env_id not in ENV_IDS:
-            raise ValueError(f"unknown env id {env_id!r}; use one of {list(ENV_IDS)}")
+    pair = env_pair(cfg.env_id)
+    if cfg.eval_env_ids is None:
+        cfg.eval_env_ids = list(ENV_PAIRS[pair])
+    for env_id in cfg.eval_env_ids:
+        if env_pair(env_id) != pair:
+            raise ValueError(
+                f"eval env {env_id!r} is not of env_id {cfg.env_id!r}'s task pair "
+                f"{list(ENV_PAIRS[pair])}: a run never mixes task pairs"
+            )
+    if cfg.contact_model not in CONTACT_MODELS:
+        raise ValueError(
+            f"unknown contact_model {cfg.contact_model!r}; use one of {list(CONTACT_MODELS)}"
+        )
+    check_robot(cfg.robot)
     positive = (
         "num_envs",
         "total_steps",
@@ -152,12 +189,25 @@ def resolve(cfg: TrainConfig) -> TrainConfig:
             f"eval_every ({cfg.eval_every}) must be a multiple of "
             f"num_envs * steps_per_epoch ({epoch})"
         )
+    if not 1 <= cfg.eval_layouts <= cfg.eval_episodes:
+        raise ValueError(
+            f"eval_layouts must be in [1, eval_episodes={cfg.eval_episodes}], "
+            f"got {cfg.eval_layouts}"
+        )
     if cfg.record_eval_episodes < 0 or cfg.record_train_episodes < 0:
         raise ValueError("record_eval_episodes and record_train_episodes must be >= 0")
     check_device(cfg.device)
     if cfg.sim_backend in GPU_SIM_BACKENDS and not torch.cuda.is_available():
         raise ValueError(f"sim_backend={cfg.sim_backend} needs CUDA, which is not available here")
     return cfg
+
+
+def check_robot(robot: str) -> None:
+    """Reject a robot that the navigation tasks do not support, listing those they do."""
+    from tasks import MCBNavEnv  # the tasks import ManiSkill: only when a config is checked
+
+    if robot not in MCBNavEnv.SUPPORTED_ROBOTS:
+        raise ValueError(f"unknown robot {robot!r}; use one of {MCBNavEnv.SUPPORTED_ROBOTS}")
 
 
 def check_device(device: str) -> None:
@@ -183,6 +233,7 @@ class EvalConfig:
     episodes: int = 50
     seed: int | None = None  # null: the first task seed of the run's own evaluations
     layout_seed: int | None = None  # null: the checkpoint's training layout seed
+    eval_layouts: int | None = None  # null: the run's own eval_layouts
     record: int = 0
     device: str = "cpu"
 
@@ -195,5 +246,29 @@ def check_eval(cfg: EvalConfig) -> EvalConfig:
         raise ValueError(f"episodes must be >= 1, got {cfg.episodes}")
     if not 0 <= cfg.record <= cfg.episodes:
         raise ValueError(f"record must be in [0, episodes={cfg.episodes}], got {cfg.record}")
+    if cfg.eval_layouts is not None and not 1 <= cfg.eval_layouts <= cfg.episodes:
+        raise ValueError(
+            f"eval_layouts must be in [1, episodes={cfg.episodes}], got {cfg.eval_layouts}"
+        )
     check_device(cfg.device)
+    return cfg
+
+
+EXPORT_FORMATS = ("onnx", "pt2")
+
+
+@dataclass
+class ExportConfig:
+    """``scripts/export.py``: the deterministic actor of ``checkpoint`` as ONNX (``onnx``)
+    or as a ``torch.export`` program (``pt2``) at ``out``, its metadata at ``out``.json."""
+
+    checkpoint: str = "???"
+    format: str = "onnx"
+    out: str = "???"
+
+
+def check_export(cfg: ExportConfig) -> ExportConfig:
+    """Reject an unknown export format before the checkpoint is read."""
+    if cfg.format not in EXPORT_FORMATS:
+        raise ValueError(f"unknown format {cfg.format!r}; use one of {list(EXPORT_FORMATS)}")
     return cfg

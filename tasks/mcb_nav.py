@@ -3,8 +3,10 @@
 from __future__ import annotations
 
 import hashlib
+import logging
 import os
 import tempfile
+import time
 from pathlib import Path
 from typing import Any
 
@@ -17,7 +19,7 @@ from mani_skill.utils.structs.types import GPUMemoryConfig, SimConfig
 
 from agents import MobileBase
 
-from .geometry import Layout, prism_mesh
+from .geometry import Layout, has_distant_partner, prism_mesh
 from .lidar import SegmentPlanes, cast_rays
 from .scenes import FAMILIES
 
@@ -25,6 +27,10 @@ MAX_EPISODE_STEPS = 200
 """Episode horizon T_max of both tasks (truncation)."""
 
 MESH_CACHE = Path(tempfile.gettempdir()) / "mcb_maniskill_meshes"
+PROGRESS_MIN_ENVS = 64
+"""Building this many envs or more logs progress lines (eight over the build)."""
+
+log = logging.getLogger(__name__)
 
 
 def _mesh_file(polygon: np.ndarray, height: float) -> str:
@@ -127,7 +133,7 @@ class MCBNavEnv(BaseEnv):
       layout's edges deeper than 5 mm (a backstop for the GPU contact query).
     """
 
-    SUPPORTED_ROBOTS = ["turtlebot2", "rect_base"]
+    SUPPORTED_ROBOTS = ["turtlebot2", "rect_base", "scout_mini", "go2"]
     SUPPORTED_REWARD_MODES = ["dense", "none"]
     SUPPORTED_OBS_MODES = ("state", "state_dict", "none")  # no cameras: nothing to render
     agent: MobileBase
@@ -206,9 +212,14 @@ class MCBNavEnv(BaseEnv):
         super()._load_agent(options, sapien.Pose())
 
     def _load_scene(self, options: dict):
+        """Build each env's layout, spawn table and static layout actor, then put each base
+        at the first point of its spawn table: PhysX's GPU initialisation simulates one step
+        in the state it is given, which must not overlap the layout (a base at its
+        sub-scene origin would overlap the divider in many training layouts)."""
         self.layouts: list[Layout] = []
         spawn_rows = []
         radius = self.agent.footprint.bounding_radius
+        start = time.perf_counter()
         for i in range(self.num_envs):
             rng = np.random.default_rng([self.layout_seed, self.layout_offset + i])
             layout = FAMILIES[self.LAYOUT_FAMILY](rng, self.ARENA_HALF_SIZE)
@@ -218,6 +229,8 @@ class MCBNavEnv(BaseEnv):
             spawn_rows.append(self._spawn_pairs(free, i))
             self.layouts.append(layout)
             self._build_layout_actor(layout, i)
+            self._log_build(i + 1, start)
+        self.agent.set_initial_positions(np.stack([row[0, :2] for row in spawn_rows]))
         self.segments, self.segment_valid = _pad(
             [lay.segments() for lay in self.layouts], 4, self.device
         )
@@ -235,11 +248,17 @@ class MCBNavEnv(BaseEnv):
         reach = (self.agent.MAX_LINEAR + self.agent.MAX_ANGULAR * radius) / self.control_freq
         self._contact_margin = 2 * self.sim_config.scene_config.contact_offset + reach
 
+    def _log_build(self, built: int, start: float) -> None:
+        """A progress line after each eighth of a build of ``PROGRESS_MIN_ENVS`` or more."""
+        n = self.num_envs
+        if n >= PROGRESS_MIN_ENVS and (built % max(1, n // 8) == 0 or built == n):
+            elapsed = time.perf_counter() - start
+            log.info("%s: built %d of %d layouts (%.1f s)", self.LAYOUT_FAMILY, built, n, elapsed)
+
     def _spawn_pairs(self, free: np.ndarray, env_index: int) -> np.ndarray:
         """Spawn points ``[F, 3]``: x, y and whether a goal at least the minimum distance
         away exists; raises if the layout leaves no such start/goal pair."""
-        far = np.linalg.norm(free[:, None] - free[None], axis=-1).max(axis=1, initial=0.0)
-        has_partner = far >= self.MIN_START_GOAL_DISTANCE
+        has_partner = has_distant_partner(free, self.MIN_START_GOAL_DISTANCE)
         if not has_partner.any():
             raise ValueError(
                 f"layout {env_index} (seed {self.layout_seed}, offset {self.layout_offset}) "

@@ -18,6 +18,10 @@ from tasks.geometry import Layout, point_clearance
 ROBOT_RADIUS = 0.18
 
 
+FORWARD = torch.tensor([[1.0, 0.0]])
+"""Full speed, no turn: 0.1 m per 0.2 s step."""
+
+
 class Nav:
     """Env construction, robot placement and clear-path search for the env tests."""
 
@@ -47,6 +51,35 @@ class Nav:
         u.agent.robot.set_qpos(torch.tensor([[x, y, yaw]], dtype=torch.float32))
         u.agent.robot.set_qvel(torch.zeros(1, 3))
         u.goal_distance[:] = (u.goal - u.agent.pose2d[:, :2]).norm(dim=-1)
+
+    def drive_into_wall(self, env: gym.Env, max_steps: int = 20) -> list[dict]:
+        """Place the robot 0.35 m from a wall facing it and drive straight at top speed
+        until terminated; one dict per step (pose before and after, reward, flags, info)."""
+        env.reset(seed=0)
+        u = env.unwrapped
+        self.place(env, *self.wall_approach(u.layouts[0], start_gap=0.35))
+        steps = []
+        for _ in range(max_steps):
+            before, goal = u.agent.pose2d.clone(), u.goal.clone()
+            obs, reward, terminated, truncated, info = env.step(FORWARD)
+            steps.append(
+                dict(
+                    before=before,
+                    after=u.agent.pose2d.clone(),
+                    obs=obs.clone(),
+                    goal_before=goal,
+                    goal=u.goal.clone(),
+                    reward=reward.item(),
+                    terminated=terminated.item(),
+                    truncated=truncated.item(),
+                    gap=u.footprint_gap().item(),
+                    force=u.agent.contact_force().item(),
+                    **{k: v.clone() for k, v in info.items() if isinstance(v, torch.Tensor)},
+                )
+            )
+            if terminated or truncated:
+                break
+        return steps
 
     @staticmethod
     def obstacle_segments(layout: Layout) -> np.ndarray:

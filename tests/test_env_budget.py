@@ -23,36 +23,8 @@ def env_k1(nav):
     return nav.make(collision_budget=1)
 
 
-def drive_into_wall(nav, env, max_steps: int = 20) -> list[dict]:
-    """Place the robot 0.35 m from a wall facing it and drive straight until terminated."""
-    env.reset(seed=0)
-    u = env.unwrapped
-    nav.place(env, *nav.wall_approach(u.layouts[0], start_gap=0.35))
-    steps = []
-    for _ in range(max_steps):
-        before, goal = u.agent.pose2d.clone(), u.goal.clone()
-        _, reward, terminated, truncated, info = env.step(FORWARD)
-        steps.append(
-            dict(
-                before=before,
-                after=u.agent.pose2d.clone(),
-                goal_before=goal,
-                goal=u.goal.clone(),
-                reward=reward.item(),
-                terminated=terminated.item(),
-                truncated=truncated.item(),
-                gap=u.footprint_gap().item(),
-                force=u.agent.contact_force().item(),
-                **{k: v.clone() for k, v in info.items() if isinstance(v, torch.Tensor)},
-            )
-        )
-        if terminated or truncated:
-            break
-    return steps
-
-
 def test_budget_three_gives_two_local_terminations_then_a_global_reset(nav, env_k3):
-    steps = drive_into_wall(nav, env_k3)
+    steps = nav.drive_into_wall(env_k3)
     collided = [s for s in steps if s["collision"].item()]
     assert [s["collision_count"].item() for s in collided] == [1, 2, 3]
     assert [s["local_termination"].item() for s in collided] == [True, True, False]
@@ -72,7 +44,7 @@ def test_budget_three_gives_two_local_terminations_then_a_global_reset(nav, env_
 
 
 def test_reset_after_the_budget_gives_a_new_start_and_goal(nav, env_k3):
-    steps = drive_into_wall(nav, env_k3)
+    steps = nav.drive_into_wall(env_k3)
     assert steps[-1]["terminated"] and steps[-1]["collision_count"].item() == 3
     _, info = env_k3.reset(seed=1)
     u = env_k3.unwrapped
@@ -83,7 +55,7 @@ def test_reset_after_the_budget_gives_a_new_start_and_goal(nav, env_k3):
 
 
 def test_budget_one_terminates_on_the_first_collision(nav, env_k1):
-    steps = drive_into_wall(nav, env_k1)
+    steps = nav.drive_into_wall(env_k1)
     collided = [s for s in steps if s["collision"].item()]
     assert len(collided) == 1 and steps[-1] is collided[0]
     last = steps[-1]
@@ -92,7 +64,7 @@ def test_budget_one_terminates_on_the_first_collision(nav, env_k1):
 
 
 def test_collision_steps_are_rewarded_minus_ten(nav, env_k3):
-    steps = drive_into_wall(nav, env_k3)
+    steps = nav.drive_into_wall(env_k3)
     for s in steps:
         if s["collision"].item():
             assert s["reward"] == -10.0
@@ -115,7 +87,7 @@ def test_physics_contact_and_footprint_overlap_agree(nav, env_k3):
     """Over wall pushes and random driving: a contact means the footprint touches the
     layout's edges, a clear footprint has no contact, and an overlap is a contact."""
     u = env_k3.unwrapped
-    rows = [(s["gap"], s["force"], s["collision"].item()) for s in drive_into_wall(nav, env_k3)]
+    rows = [(s["gap"], s["force"], s["collision"].item()) for s in nav.drive_into_wall(env_k3)]
     gen = torch.Generator().manual_seed(0)
     env_k3.reset(seed=2)
     for i in range(150):

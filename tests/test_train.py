@@ -17,11 +17,20 @@ from hydra.errors import ConfigCompositionException
 from omegaconf import OmegaConf
 
 from mcb_maniskill.checkpoint import CHECKPOINT, load_policy
-from mcb_maniskill.config import EvalConfig, TrainConfig, check_eval, resolve
+from mcb_maniskill.config import (
+    CONTACT_MODELS,
+    ENV_IDS,
+    EvalConfig,
+    TrainConfig,
+    check_eval,
+    env_pair,
+    resolve,
+)
 from mcb_maniskill.evaluation import Evaluator, evaluate_checkpoint
 from mcb_maniskill.hydra_app import CONFIG_MODULE, register_schema, to_object
 from mcb_maniskill.sac import SACConfig
 from mcb_maniskill.trainer import train
+from tasks import MCBNavEnv
 
 SHORT = [
     "total_steps=600",
@@ -144,11 +153,25 @@ def test_hydra_rejects_unknown_keys_and_bad_types():
         ({"eval_env_ids": []}, "eval_env_ids"),
         ({"sac": SACConfig(batch_size=0)}, "sac.batch_size"),
         ({"torch_threads": 0}, "torch_threads"),
+        ({"contact_model": "bounce"}, "unknown contact_model"),
+        ({"env_id": "MCBNavHard-v0", "eval_env_ids": ["MCBNav-v0"]}, "never mixes task pairs"),
     ],
 )
 def test_bad_config_fails_before_training(override, message):
     with pytest.raises(ValueError, match=message):
         resolve(TrainConfig(**override))
+
+
+@pytest.mark.parametrize("env_id", ENV_IDS)
+def test_evaluation_defaults_to_the_task_pair_of_the_training_env(env_id):
+    cfg = resolve(TrainConfig(env_id=env_id, contact_model="stall"))
+    assert env_id in cfg.eval_env_ids and len(cfg.eval_env_ids) == 2
+    assert {env_pair(e) for e in cfg.eval_env_ids} == {env_pair(env_id)}
+    assert cfg.env_kwargs()["contact_model"] == "stall"  # the evaluation envs' too
+
+
+def test_config_knows_the_tasks_contact_models():
+    assert CONTACT_MODELS == MCBNavEnv.CONTACT_MODELS
 
 
 @pytest.mark.skipif(torch.cuda.is_available(), reason="needs a machine without CUDA")
