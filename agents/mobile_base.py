@@ -12,9 +12,9 @@ A new robot is a subclass with its own ``uid`` and ``footprint`` (a
 ``SUPPORTED_ROBOTS``::
 
     @register_agent()
-    class ScoutMiniLike(MobileBase):
-        uid = "scout_mini_like"
-        footprint = BoxFootprint(length=0.61, width=0.58)
+    class MyBase(MobileBase):
+        uid = "my_base"
+        footprint = BoxFootprint(length=0.50, width=0.40)
 """
 
 from __future__ import annotations
@@ -248,6 +248,15 @@ class MobileBase(BaseAgent):
     def _after_init(self) -> None:
         self.base_link = self.robot.links_map["base_link"]
 
+    def set_initial_positions(self, xy: np.ndarray) -> None:
+        """Put the base of sub-scene ``i`` at ``xy[i]`` (yaw 0) before the scene is
+        initialised, on either backend. ManiSkill's batched qpos setter needs the GPU
+        buffers, which exist only after initialisation, so each sub-scene's articulation
+        is written directly; PhysX's GPU initialisation then simulates its one step from
+        these positions."""
+        for articulation, (x, y) in zip(self.robot._objs, xy.tolist(), strict=True):
+            articulation.qpos = np.array([x, y, 0.0], dtype=np.float32)
+
     def set_action(self, action: torch.Tensor) -> None:
         """Reject NaN and inf with a clear error on every backend (ManiSkill's own check
         covers NaN, on the CPU only, through numpy), then drive the base. On the GPU the
@@ -256,13 +265,20 @@ class MobileBase(BaseAgent):
             raise ValueError(f"action contains NaN or inf: {action}")
         self.controller.set_action(action)
 
+    @classmethod
+    def action_bounds(cls) -> tuple[list[float], list[float]]:
+        """``(low, high)`` of the command ``(v [m/s], w [rad/s])`` that actions in
+        ``[-1, 1]^2`` map to linearly."""
+        return [0.0, -cls.MAX_ANGULAR], [cls.MAX_LINEAR, cls.MAX_ANGULAR]
+
     @property
     def _controller_configs(self):
+        low, high = self.action_bounds()
         return dict(
             base_vel=ForwardVelControllerConfig(
                 ["root_x_joint", "root_y_joint", "root_yaw_joint"],
-                lower=[0.0, -self.MAX_ANGULAR],
-                upper=[self.MAX_LINEAR, self.MAX_ANGULAR],
+                lower=low,
+                upper=high,
                 damping=self.DRIVE_DAMPING,
                 force_limit=self.DRIVE_FORCE_LIMIT,
             )
@@ -298,7 +314,9 @@ class MobileBase(BaseAgent):
 
 @register_agent()
 class TurtleBot2(MobileBase):
-    """TurtleBot2-sized disk base (radius 0.18 m)."""
+    """TurtleBot2 (Kobuki base): a disk of 0.354 m diameter, the spec sheet's 354 mm
+    (modelled as radius 0.18 m). Kobuki's limits (0.7 m/s, 180 deg/s) are above the
+    paper's bounds, which it keeps."""
 
     uid = "turtlebot2"
     footprint = DiskFootprint(radius=0.18)
@@ -310,3 +328,24 @@ class RectBase(MobileBase):
 
     uid = "rect_base"
     footprint = BoxFootprint(length=0.40, width=0.30)
+
+
+@register_agent()
+class ScoutMini(MobileBase):
+    """AgileX Scout Mini: a box of 0.612 m x 0.580 m (spec sheet: 612 x 580 x 245 mm,
+    length x width x height). Its top speed (10 km/h) is above the paper's bounds, which
+    it keeps."""
+
+    uid = "scout_mini"
+    footprint = BoxFootprint(length=0.612, width=0.580)
+
+
+@register_agent()
+class Go2(MobileBase):
+    """Unitree Go2 standing: a box of 0.70 m x 0.31 m (spec sheet: 700 x 310 x 400 mm,
+    length x width x height, standing). Its walking speed (metres per second) is above the
+    paper's bounds, which it keeps."""
+
+    uid = "go2"
+    footprint = BoxFootprint(length=0.70, width=0.31)
+
