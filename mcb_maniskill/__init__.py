@@ -1,5 +1,15 @@
-"""mcb-maniskill: Multi-Collision reset Budget (MCB) for mapless LiDAR navigation RL."""
+"""mcb-maniskill: Multi-Collision reset Budget (MCB) for mapless LiDAR navigation RL.
 
-from .vec_env import StepResult, VecEnv, make_vec_env
+The env API loads on first use (PEP 562), so that :mod:`mcb_maniskill.deploy` imports
+with numpy alone, without torch or ManiSkill.
+"""
+
+import importlib
 
 __all__ = ["StepResult", "VecEnv", "make_vec_env"]
+
+
+def __getattr__(name: str):
+    if name in __all__:
+        return getattr(importlib.import_module(".vec_env", __name__), name)
+    raise AttributeError(f"module {__name__!r} has no attribute {name!r}")

@@ -5,7 +5,7 @@ from __future__ import annotations
 from hydra.core.config_store import ConfigStore
 from omegaconf import DictConfig, OmegaConf
 
-from .config import EvalConfig, TrainConfig
+from .config import EvalConfig, ExportConfig, TrainConfig
 
 CONFIG_MODULE = "mcb_maniskill.conf"
 
@@ -14,8 +14,9 @@ def register_schema() -> None:
     """Make the typed schemas available to the config defaults lists."""
     ConfigStore.instance().store(name="train_schema", node=TrainConfig)
     ConfigStore.instance().store(name="eval_schema", node=EvalConfig)
+    ConfigStore.instance().store(name="export_schema", node=ExportConfig)
 
 
-def to_object(cfg: DictConfig) -> TrainConfig | EvalConfig:
+def to_object(cfg: DictConfig) -> TrainConfig | EvalConfig | ExportConfig:
     """The typed dataclass of a composed Hydra config."""
     return OmegaConf.to_object(cfg)
