@@ -7,12 +7,14 @@ import importlib.util
 import json
 import logging
 import math
+from collections.abc import Sequence
 from pathlib import Path
 
 import numpy as np
 import pytest
 
 from mcb_maniskill import report
+from mcb_maniskill.report.runs import Curve
 
 ROOT = Path(__file__).resolve().parents[1]
 TRAIN, UNSEEN = "MCBNav-v0", "MCBNavUnseen-v0"
@@ -47,20 +49,26 @@ def write_run(
     replay: bool = True,
     total_steps: int = STEPS[-1],
     env_id: str = TRAIN,
+    contact_model: str | None = None,
+    unseen: bool = True,
 ) -> None:
-    """A run directory as the trainer writes it; AV, AEL and ANS follow from seed and SR."""
+    """A run directory as the trainer writes it; AV, AEL and ANS follow from seed and SR.
+    ``contact_model`` None writes no such line (a config from before the field existed);
+    ``unseen`` False evaluates in the training env only."""
     cfg_path = run_dir / (".hydra/config.yaml" if hydra_only else "config.yaml")
     cfg_path.parent.mkdir(parents=True)
     cfg_path.write_text(
         f"method: {method}\nseed: {seed}\ncollision_budget: {budget}\n"
         f"pf_tau_deg: {'null' if tau is None else tau}\nenv_id: {env_id}\n"
         f"total_steps: {total_steps}\neval_every: {STEPS[0]}\n"
+        + ("" if contact_model is None else f"contact_model: {contact_model}\n")
     )
     with (run_dir / "eval.csv").open("w", newline="") as f:
         writer = csv.writer(f)
         writer.writerow(["step", "env_id", "sr", "av", "ael", "ans"])
         for i, step in enumerate(STEPS):
-            for env_id, env_sr, av in ((TRAIN, sr[i], 0.35), (UNSEEN, round(sr[i] - 0.1, 6), 0.3)):
+            envs = ((TRAIN, sr[i], 0.35), (UNSEEN, round(sr[i] - 0.1, 6), 0.3))
+            for env_id, env_sr, av in envs[: 2 if unseen else 1]:
                 ans = round(2 * env_sr - 1, 6)
                 writer.writerow([step, env_id, env_sr, av + 0.01 * seed, 100 - 10 * i + seed, ans])
     if replay:
@@ -75,6 +83,36 @@ def write_run(
             "stored_collisions": 25,
         }
         (run_dir / "replay_stats.json").write_text(json.dumps(stats))
+
+
+def make_run(
+    method: str,
+    seed: int,
+    sr: Sequence[float],
+    *,
+    budget: int = 1,
+    tau: float | None = None,
+    env_id: str = TRAIN,
+    contact_model: str = "slide",
+    every: int = 1000,
+    stored_ratio: float = 0.005,
+) -> report.Run:
+    """A run in memory: SR ``sr`` at steps ``every, 2 * every, ...`` in the training env."""
+    steps = np.arange(1, len(sr) + 1) * every
+    metrics = {m: np.zeros(len(sr)) for m in ("av", "ael", "ans")}
+    curve = Curve(steps, {"sr": np.asarray(sr, dtype=float), **metrics})
+    setting = (("contact_model", json.dumps(contact_model)), ("env_id", json.dumps(env_id)))
+    return report.Run(
+        path=Path(f"{method}/{contact_model}/{seed}"),
+        method=report.method_label(method, budget, tau),
+        seed=seed,
+        budget=budget,
+        tau=tau,
+        eval_every=every,
+        curves={TRAIN: curve},
+        replay={"stored_collision_ratio": stored_ratio},
+        setting=setting,
+    )
 
 
 @pytest.fixture(scope="module")
@@ -309,7 +347,10 @@ def test_cli_writes_report(sweep, tmp_path, capsys):
     out = tmp_path / "out"
     assert load_cli().main([str(sweep), "--out", str(out)]) == 0
     assert str(out / "report.md") in capsys.readouterr().out
-    assert (out / "report.md").is_file()
+    assert (out / "report.md").is_file()  # one condition: its report in OUT itself
+    assert "[MCBNav-v0_slide](report.md)" in (out / "index.md").read_text()
+    claims = read_csv(out / "claims.csv")
+    assert claims and {r["condition"] for r in claims} == {"MCBNav-v0_slide"}
 
 
 @pytest.mark.parametrize(

@@ -107,6 +107,10 @@ def _md_cell(value: Cell, digits: int) -> str:
     return str(value)
 
 
+METHOD_ENV = (Column("method", "Method"), Column("env_id", "Env"))
+"""The first columns of a table with one row per method and env."""
+
+
 def _pct(x: float) -> float:
     return 100.0 * x
 
@@ -138,8 +142,7 @@ def runs_table(runs: Sequence[Run]) -> Table:
 
 def final_metrics_table(rows: Sequence[FinalMetrics]) -> Table:
     cols = (
-        Column("method", "Method"),
-        Column("env_id", "Env"),
+        *METHOD_ENV,
         Column("runs", "Runs"),
         Column("sr", "SR ↑", 3),
         Column("av", "AV ↑", 3),
@@ -154,8 +157,7 @@ def final_metrics_table(rows: Sequence[FinalMetrics]) -> Table:
 
 def steps_to_threshold_table(rows: Sequence[ThresholdSteps]) -> Table:
     cols = (
-        Column("method", "Method"),
-        Column("env_id", "Env"),
+        *METHOD_ENV,
         Column("threshold_pct", "SR threshold (%)", 0),
         Column("steps", "Steps to reach", 0),
         Column("reached", "Runs reached"),
@@ -252,8 +254,7 @@ def _versus(c: Comparison | None) -> tuple[Interval, Interval]:
 def steps_intervals_table(runs: Sequence[Run]) -> Table:
     """Mean steps to each SR threshold with intervals, and the reduction vs SCR."""
     cols = (
-        Column("method", "Method"),
-        Column("env_id", "Env"),
+        *METHOD_ENV,
         Column("threshold_pct", "SR threshold (%)", 0),
         Column("runs", "Runs"),
         Column("censored", "Censored"),
@@ -272,8 +273,7 @@ def steps_intervals_table(runs: Sequence[Run]) -> Table:
 def sr_intervals_table(runs: Sequence[Run]) -> Table:
     """Final SR and early-window AUC with intervals, and the difference vs SCR."""
     cols = (
-        Column("method", "Method"),
-        Column("env_id", "Env"),
+        *METHOD_ENV,
         Column("measure", "Measure"),
         Column("runs", "Runs"),
         Column("value", "Mean [95 % CI]", 3),

@@ -1,0 +1,86 @@
+"""Tests for mcb_maniskill.report.stats: intervals, censoring, early AUC, P(improvement)."""
+
+from __future__ import annotations
+
+import numpy as np
+import pytest
+from test_report import TRAIN, make_run
+
+from mcb_maniskill.report import stats
+from mcb_maniskill.report.tables import steps_intervals_table
+
+SCR_SR = (0.1, 0.2, 0.3, 0.5, 0.6, 0.7, 0.8, 0.8, 0.9, 0.9)  # 50 % at 4000, 80 % at 7000
+K2_SR = (0.3, 0.5, 0.7, 0.8, 0.9, 0.9, 0.9, 1.0, 1.0, 1.0)  # 50 % at 2000, 80 % at 4000
+
+
+def test_interval_brackets_the_estimate_and_shrinks_with_more_seeds():
+    three = np.array([0.6, 0.8, 0.9])
+    twelve = np.tile(three, 4)  # the same spread, four times the seeds
+    base = np.array([0.5, 0.55, 0.7])
+    for statistic, extra in ((stats.mean, []), (stats.relative_reduction, [base])):
+        small = stats.bootstrap_interval([three, *extra], statistic)
+        large = stats.bootstrap_interval([twelve, *extra], statistic)
+        for ci in (small, large):
+            assert ci.low <= ci.estimate <= ci.high
+            assert ci.low < ci.high
+        assert small.estimate == pytest.approx(large.estimate)
+        assert large.high - large.low < 0.8 * (small.high - small.low)
+
+
+def test_interval_needs_two_seeds_per_method():
+    ci = stats.bootstrap_interval([np.array([0.7])], stats.mean)
+    assert ci.estimate == pytest.approx(0.7) and np.isnan(ci.low) and np.isnan(ci.high)
+    assert np.isnan(stats.bootstrap_interval([np.array([])], stats.mean).estimate)
+
+
+def test_intervals_are_deterministic():
+    x, base = np.array([3000.0, 4000, 7000]), np.array([5000.0, 6000, 9000])
+    first = stats.bootstrap_interval([x, base], stats.relative_reduction)
+    assert stats.bootstrap_interval([x, base], stats.relative_reduction) == first
+    runs = [make_run("scr", s, SCR_SR) for s in range(3)]
+    runs += [make_run("mcb_k2", s, K2_SR[s:] + (1.0,) * s, budget=2) for s in range(3)]
+    assert steps_intervals_table(runs).to_markdown() == steps_intervals_table(runs).to_markdown()
+
+
+def test_probability_of_improvement():
+    assert stats.prob_greater(np.array([5.0, 6.0]), np.array([1.0, 2.0, 3.0])) == 1.0
+    same = np.array([1.0, 2.0, 3.0])
+    assert stats.prob_greater(same, same) == 0.5
+    assert stats.prob_greater(np.array([1.0, 3.0]), np.array([2.0])) == 0.5
+    assert stats.prob_greater(np.array([2.0]), np.array([1.0, 2.0])) == 0.75  # a tie counts 1/2
+    batched = stats.prob_greater(np.array([[5.0, 6.0], [0.0, 1.0]]), np.array([[1.0], [1.0]]))
+    assert batched.tolist() == [1.0, 0.25]
+
+
+def test_comparison_when_every_mcb_seed_beats_every_scr_seed():
+    runs = [make_run("scr", s, SCR_SR) for s in range(3)]
+    runs += [make_run("mcb_k2", s, K2_SR, budget=2) for s in range(3)]
+    samples = stats.Samples.of(runs, TRAIN)
+    for measure in stats.MEASURES:
+        c = samples.comparison(measure, "MCB-K2", "SCR")
+        assert (c.improvement.estimate, c.improvement.low, c.improvement.high) == (1.0, 1.0, 1.0)
+        assert c.effect.estimate > 0
+    steps50 = samples.comparison(stats.STEPS_MEASURES[0], "MCB-K2", "SCR")
+    assert steps50.effect.estimate == pytest.approx(1 - 2000 / 4000)
+    same = samples.comparison(stats.FINAL_SR, "SCR", "SCR")
+    assert same.improvement.estimate == 0.5 and same.effect.estimate == 0
+
+
+def test_never_reaching_a_threshold_is_censored_at_length_plus_interval():
+    runs = [make_run("scr", 0, SCR_SR), make_run("scr", 1, (0.1,) * 10)]
+    samples = stats.Samples.of(runs, TRAIN)
+    est = samples.estimate(stats.STEPS_MEASURES[2], "SCR")  # 80 %
+    assert samples.values["SCR", "steps_80"].tolist() == [7000.0, 11000.0]
+    assert (est.runs, est.censored, est.value.estimate) == (2, 1, 9000.0)
+
+
+def test_early_auc_is_the_mean_sr_over_the_first_40_percent_of_the_shortest_run():
+    long = make_run("scr", 0, SCR_SR)  # 10 evaluations: 1000 .. 10000
+    short = make_run("scr", 1, SCR_SR[:5])  # 5 evaluations: 1000 .. 5000
+    assert stats.Samples.of([long], TRAIN).window_end == 4000
+    assert stats.Samples.of([long], TRAIN).values["SCR", "early_auc"] == pytest.approx(
+        [np.mean(SCR_SR[:4])]
+    )
+    both = stats.Samples.of([long, short], TRAIN)
+    assert both.window_end == 2000  # 40 % of the shortest run, for every run
+    assert both.values["SCR", "early_auc"] == pytest.approx([0.15, 0.15])
