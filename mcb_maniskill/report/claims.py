@@ -24,6 +24,7 @@ from .conditions import Condition
 from .runs import BASELINE, env_ids, method_label
 from .stats import (
     FINAL_SR,
+    N_RESAMPLES,
     STEPS_MEASURES,
     Interval,
     Samples,
@@ -80,15 +81,20 @@ PAPER = PaperNumbers(
     stored_ratio_k50_pf3=0.0067,
 )
 
-DECISION_RULE = """\
+
+def _reductions() -> str:
+    return ", ".join(f"{100 * p:.1f} % for {m}" for m, p in PAPER.min_step_reduction.items())
+
+
+DECISION_RULE = f"""\
 Each claim is an effect oriented so that a positive value is the paper's side (MCB needs fewer
 steps, ends higher, the filter narrows the range, the ratio stays below the bound), and *p* is
 the size the paper claims for it: its smallest reduction of the steps to 50 / 70 / 80 % SR
-(36.7 % for MCB-K2, 27.8 % for MCB-K2-PF3), the final-SR difference of its main table, the
+({_reductions()}), the final-SR difference of its main table, the
 range reduction of its robustness table for that τ; *p* = 0 where the paper states only a
 direction (small K above large K, K = 50 below SCR) or a bound (stored ratio below 1 %).
 With [lo, hi] our 95 % bootstrap interval of the effect (percentile bootstrap over seeds,
-stratified by method, 9,999 resamples, fixed seed):
+stratified by method, {N_RESAMPLES:,} resamples, fixed seed):
 
 - **reproduced**: lo > 0 and hi ≥ p: the interval excludes no effect, lies on the paper's
   side and does not exclude the paper's size;

@@ -127,7 +127,7 @@ class Measure:
             return float(step), False
         if self.key == "final_sr":
             return curve.final("sr"), False
-        early = (curve.steps > 0) & (curve.steps <= window_end)
+        early = (curve.steps > 0) & (curve.steps <= window_end)  # the early-window AUC
         return (float(curve.metrics["sr"][early].mean()) if early.any() else math.nan), False
 
 

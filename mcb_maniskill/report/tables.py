@@ -16,7 +16,9 @@ from pathlib import Path
 from .runs import METRICS, REPLAY_KEYS, Run, by_method, env_ids
 from .stats import (
     EARLY_AUC,
+    EARLY_FRACTION,
     FINAL_SR,
+    N_RESAMPLES,
     STEPS_MEASURES,
     Comparison,
     Estimate,
@@ -229,9 +231,9 @@ def sr_curves_table(runs: Sequence[Run], env_id: str) -> Table:
 
 STATS_NOTES = (
     "Brackets: 95 % percentile bootstrap interval over seeds (scipy.stats.bootstrap, "
-    "9,999 resamples, seeds resampled within each method, fixed generator seed); none with "
-    "fewer than two seeds. P(…): probability that a random seed of the method does better "
-    "than a random seed of SCR (ties count 1/2)."
+    f"{N_RESAMPLES:,} resamples, seeds resampled within each method, fixed generator seed); "
+    "none with fewer than two seeds. P(…): probability that a random seed of the method does "
+    "better than a random seed of SCR (ties count 1/2)."
 )
 CENSORED_NOTE = (
     "A run that never reaches a threshold counts as its last evaluation step + eval_every "
@@ -288,8 +290,8 @@ def sr_intervals_table(runs: Sequence[Run]) -> Table:
         f"{env}: steps (0, {early_window_end(runs, env):,.0f}]" for env in env_ids(runs)
     )
     auc_note = (
-        "Early-window AUC: mean SR over the evaluations in the first 40 % of training "
-        f"(of the shortest run; {windows})."
+        f"Early-window AUC: mean SR over the evaluations in the first {EARLY_FRACTION:.0%} of "
+        f"training (of the shortest run; {windows})."
     )
     title = "Final SR and early-window AUC: bootstrap intervals over seeds"
     return Table("sr_intervals", title, cols, cells, f"{STATS_NOTES} {auc_note}")
