@@ -21,7 +21,8 @@ from hydra.types import RunMode
 log = logging.getLogger(__name__)
 
 USER_ERRORS: tuple[type[Exception], ...] = (ValueError, FileNotFoundError, FileExistsError)
-"""The exception types by which the library reports bad input."""
+"""The exception types by which the library reports bad input (``ReportError`` of
+:mod:`mcb_maniskill.report` is a ``ValueError``)."""
 
 EXIT_USER_ERROR = 2
 
@@ -32,8 +33,8 @@ class SweepJobError(CompactHydraException):
 
 
 @contextlib.contextmanager
-def user_errors(*extra: type[Exception]) -> Iterator[None]:
-    """Report :data:`USER_ERRORS` (and ``extra`` types) raised in the block as one line.
+def user_errors() -> Iterator[None]:
+    """Report :data:`USER_ERRORS` raised in the block as one line.
 
     In a single run: ``error: <message>`` on stderr and ``SystemExit(2)``. In a Hydra
     multirun the job logs that line (console and job log) and fails with a
@@ -42,7 +43,7 @@ def user_errors(*extra: type[Exception]) -> Iterator[None]:
     """
     try:
         yield
-    except (*USER_ERRORS, *extra) as err:
+    except USER_ERRORS as err:
         if os.environ.get("HYDRA_FULL_ERROR") == "1":
             raise
         text = " ".join(str(err).splitlines())
