@@ -9,7 +9,8 @@ convex meshes and needs no decomposition at load time. From a layout come
 - :meth:`Layout.segments`: the boundary edges as ``[S, 4]`` rows ``(x0, y0, x1, y1)``
   for the batched LiDAR and the geometric footprint overlap (:mod:`tasks.lidar`),
 - :meth:`Layout.free_points`: collision-free, mutually reachable sample points for
-  start poses and goals.
+  start poses and goals, and :func:`has_distant_partner`, which of them have a goal far
+  enough away.
 """
 
 from __future__ import annotations
@@ -71,22 +72,76 @@ class Layout:
 
         Connectivity is computed for a disk of ``robot_radius`` plus 1 cm, so a narrow
         passage slightly wider than the robot still connects the regions it joins.
+
+        Only the thresholds matter, so a grid point's clearance is computed exactly (as
+        :func:`point_clearance` does) only against the segments within reach of the higher
+        threshold (plus one cell) and counts as infinite where none is; points inside an
+        obstacle are marked only where their clearance passes the lower threshold (elsewhere
+        the mark changes nothing). The result equals the dense computation over all points
+        and segments, at a few percent of its cost.
         """
         n = int(round(2 * self.half_size / resolution))
         axis = -self.half_size + resolution * (np.arange(n) + 0.5)
         grid = np.stack(np.meshgrid(axis, axis, indexing="ij"), axis=-1).reshape(-1, 2)
-        clearance = point_clearance(grid, self.segments())
-        inside = np.zeros(len(grid), dtype=bool)
+        passable_at, keep_at = robot_radius + 0.01, robot_radius + spawn_margin
+        reach = max(passable_at, keep_at)
+
+        def window(lo: np.ndarray, hi: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
+            """Index ranges [start, stop) of the axis values in [lo, hi], one cell wider."""
+            start = np.floor((lo + self.half_size) / resolution - 0.5).astype(int) - 1
+            stop = np.ceil((hi + self.half_size) / resolution - 0.5).astype(int) + 2
+            return np.clip(start, 0, n), np.clip(stop, 0, n)
+
+        segments = self.segments()
+        xs, ys = segments[:, 0::2], segments[:, 1::2]
+        x0, x1 = window(xs.min(1) - reach, xs.max(1) + reach)
+        y0, y1 = window(ys.min(1) - reach, ys.max(1) + reach)
+        cols = y1 - y0
+        counts = (x1 - x0) * cols  # grid cells in each segment's reach box
+        seg = np.repeat(np.arange(len(segments)), counts)
+        local = np.arange(len(seg)) - (np.cumsum(counts) - counts)[seg]
+        row, col = x0[seg] + local // cols[seg], y0[seg] + local % cols[seg]
+        # float64 copies of the float32 rows: the arithmetic point_clearance's promotion does
+        a, ab, length2 = (v.T.astype(np.float64)[..., seg] for v in _spans(segments))
+        distance = _segment_distance(np.stack([axis[row], axis[col]]), a, ab, length2)
+        clearance = np.full(len(grid), np.inf)
+        np.minimum.at(clearance, row * n + col, distance)
         for poly in self.polygons():
-            inside |= points_in_convex(grid, poly)
-        clearance[inside] = -1.0
-        passable = (clearance >= robot_radius + 0.01).reshape(n, n)
+            (i0, j0), (i1, j1) = window(poly.min(axis=0), poly.max(axis=0))
+            box = (np.arange(i0, i1)[:, None] * n + np.arange(j0, j1)[None]).ravel()
+            box = box[clearance[box] >= passable_at]
+            if len(box):
+                clearance[box[points_in_convex(grid[box], poly)]] = -1.0
+        passable = (clearance >= passable_at).reshape(n, n)
         labels, count = ndimage.label(passable)
         if count == 0:
             return np.zeros((0, 2), dtype=np.float32)
         largest = np.argmax(np.bincount(labels.ravel())[1:]) + 1
-        keep = (labels.ravel() == largest) & (clearance >= robot_radius + spawn_margin)
+        keep = (labels.ravel() == largest) & (clearance >= keep_at)
         return grid[keep].astype(np.float32)
+
+
+def has_distant_partner(points: np.ndarray, distance: float, directions: int = 64) -> np.ndarray:
+    """``[F]`` whether another of ``points`` [F, 2] lies at least ``distance`` away, equal to
+    the all-pairs test ``norm(points[:, None] - points[None]).max(1) >= distance``.
+
+    The farthest point from any point is extreme in some direction, so the points extreme
+    in one of ``directions`` directions settle almost every row; the rows they leave below
+    ``distance`` are tested against all points.
+    """
+    if len(points) == 0:
+        return np.zeros(0, dtype=bool)
+    angles = 2 * np.pi * np.arange(directions) / directions
+    extreme = np.unique((points @ np.stack([np.cos(angles), np.sin(angles)])).argmax(axis=0))
+    partner = _farthest(points, points[extreme]) >= distance
+    rest = np.flatnonzero(~partner)
+    partner[rest] = _farthest(points[rest], points) >= distance
+    return partner
+
+
+def _farthest(points: np.ndarray, others: np.ndarray) -> np.ndarray:
+    """Distance ``[P]`` from each of ``points`` [P, 2] to the farthest of ``others`` [O, 2]."""
+    return np.linalg.norm(points[:, None] - others[None], axis=-1).max(axis=1, initial=0.0)
 
 
 def box_polygon(cx: float, cy: float, hx: float, hy: float, yaw: float = 0.0) -> np.ndarray:
@@ -137,13 +192,28 @@ def points_in_convex(points: np.ndarray, poly: np.ndarray) -> np.ndarray:
 
 def point_clearance(points: np.ndarray, segments: np.ndarray) -> np.ndarray:
     """Distance from each point [P, 2] to the nearest segment of ``segments`` [S, 4]."""
-    a, b = segments[None, :, :2], segments[None, :, 2:]
-    ab = b - a
-    t = np.clip(
-        ((points[:, None, :] - a) * ab).sum(-1) / np.maximum((ab * ab).sum(-1), 1e-12), 0, 1
-    )
-    closest = a + t[..., None] * ab
-    return np.linalg.norm(points[:, None, :] - closest, axis=-1).min(axis=1)
+    a, ab, length2 = (v.T[..., None, :] for v in _spans(segments))
+    return _segment_distance(points.T[..., None], a, ab, length2).min(axis=1)
+
+
+def _spans(segments: np.ndarray) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+    """Start ``a`` [S, 2], direction ``ab`` [S, 2] and squared length (at least 1e-12) [S]
+    of segment rows [S, 4], in their own dtype."""
+    a = segments[:, :2]
+    ab = segments[:, 2:] - a
+    return a, ab, np.maximum((ab * ab).sum(-1), 1e-12)
+
+
+def _segment_distance(
+    points: np.ndarray, a: np.ndarray, ab: np.ndarray, length2: np.ndarray
+) -> np.ndarray:
+    """Distance from ``points`` [2, ...] to the segments from ``a`` along ``ab`` [2, ...]
+    (x and y first; ``length2`` [...] the squared lengths; broadcast), by the clamped
+    projection, in the operations of ``np.linalg.norm`` over a last axis of x and y."""
+    (px, py), (ax, ay), (ux, uy) = points, a, ab
+    t = np.clip(((px - ax) * ux + (py - ay) * uy) / length2, 0, 1)
+    dx, dy = px - (ax + t * ux), py - (ay + t * uy)
+    return np.sqrt(dx * dx + dy * dy)
 
 
 def prism_mesh(polygon: np.ndarray, height: float) -> trimesh.Trimesh:
