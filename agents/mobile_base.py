@@ -296,11 +296,13 @@ class MobileBase(BaseAgent):
         return torch.stack([forward, qvel[:, 2]], dim=1)
 
     def contact_force(self) -> torch.Tensor:
-        """``[N]`` magnitude of the net contact force on the base link (N).
+        """``[N]`` magnitude of the net contact force on the base link (N) in the last
+        physics substep (PhysX reports no earlier ones).
 
-        On the CPU backend (one env) the scene's contacts are summed with ManiSkill's helpers
-        but without its query's tensor round trips, and a scene without contacts costs one
-        PhysX call."""
+        On the GPU this is ManiSkill's batched query; SAPIEN copies the scene's contact
+        count to the host for it (one synchronisation per call). On the CPU backend (one
+        env) the scene's contacts are summed with ManiSkill's helpers but without its
+        query's tensor round trips, and a scene without contacts costs one PhysX call."""
         if self.scene.gpu_sim_enabled:
             return self.base_link.get_net_contact_forces().norm(dim=-1)
         contacts = self.scene.px.get_contacts()

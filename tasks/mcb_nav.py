@@ -130,7 +130,8 @@ class MCBNavEnv(BaseEnv):
       terminal rewards;
     - collision = net contact force on the base link above 1 N (the base floats, so any
       contact is an obstacle or a wall), or a geometric overlap of the footprint with the
-      layout's edges deeper than 5 mm (a backstop for the GPU contact query).
+      layout's edges deeper than 5 mm (a backstop for the contact query, which sees only
+      the last physics substep).
     """
 
     SUPPORTED_ROBOTS = ["turtlebot2", "rect_base", "scout_mini", "go2"]
@@ -382,13 +383,18 @@ class MCBNavEnv(BaseEnv):
         """``[N]`` contact force above the threshold, or footprint overlap (``gap`` below
         ``-PENETRATION_TOLERANCE``).
 
+        On both backends the contact query sees only the last physics substep of the
+        control step: a touch in an earlier substep that has come apart by the last one is
+        not counted. The overlap backstop catches a base that ends the step more than
+        ``PENETRATION_TOLERANCE`` inside an obstacle or a wall whatever the query reports.
+
         On the CPU backend the contact query (ManiSkill's Python loop over PhysX's
         contacts) is skipped while every footprint is clear by ``_contact_margin``, both
         shapes' contact offsets plus one control step of travel at top speed (the velocity
         drive does not push the base past its target speed): the base was then beyond
-        PhysX's contact distance for the whole step, so it had no contact (the query only
-        sees the last substep anyway). On the GPU the query always runs (batched, without
-        a host sync).
+        PhysX's contact distance for the whole step, so it had no contact. On the GPU the
+        query always runs, batched over envs; SAPIEN copies the scene's contact count to the
+        host for it, so it synchronises with the GPU once per step.
         """
         overlap = gap < -self.PENETRATION_TOLERANCE
         if not self.gpu_sim_enabled and gap.min().item() > self._contact_margin:
