@@ -51,7 +51,9 @@ def read_checkpoint(path: Path) -> dict[str, Any]:
 
 def load_policy(path: Path, device: torch.device | str = "cpu") -> tuple[SAC, TrainConfig]:
     """The agent and config stored in a training checkpoint (``checkpoint.pt`` or a policy
-    snapshot); raises a clear error for a missing or unreadable file."""
+    snapshot), on ``device`` of any type (a GPU run's policy loads onto the CPU and back;
+    :meth:`SAC.load_state_dict` re-seeds the action noise then); raises a clear error for a
+    missing or unreadable file."""
     state = read_checkpoint(path)
     try:
         cfg = stored_config(state)

@@ -178,6 +178,9 @@ class SAC(nn.Module):
         self._critic_params = list(self.critic.parameters())
         self._target_params = list(self.target_critic.parameters())
         self.generator = torch.Generator(device=self.device)
+        self._seed_generator()
+
+    def _seed_generator(self) -> None:
         self.generator.manual_seed(int(torch.randint(0, 2**62, ())))
 
     @torch.no_grad()
@@ -246,8 +249,19 @@ class SAC(nn.Module):
         }
 
     def load_state_dict(self, state: dict[str, Any]) -> None:  # type: ignore[override]
+        """Restore :meth:`state_dict`'s contents onto this agent's device.
+
+        A generator state saved on another device type does not fit this device's generator
+        (a CPU state has 5,056 bytes, a CUDA one 16): the generator is then re-seeded from
+        torch's global RNG instead, so a policy moves between device types; deterministic
+        actions never draw from it. A resumed training run refuses a device change before
+        it gets here, so it always restores the exact state.
+        """
         super().load_state_dict(state["networks"])
         self.actor_opt.load_state_dict(state["actor_opt"])
         self.critic_opt.load_state_dict(state["critic_opt"])
         self.alpha_opt.load_state_dict(state["alpha_opt"])
-        self.generator.set_state(state["generator"])
+        if state["generator"].numel() == self.generator.get_state().numel():
+            self.generator.set_state(state["generator"])
+        else:
+            self._seed_generator()
