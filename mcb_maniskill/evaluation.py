@@ -55,15 +55,23 @@ class EvalMetrics:
 
 
 class Evaluator:
-    """Runs the strict protocol on one CPU env per env id, kept for the whole run;
-    ``env_kwargs`` go to the task (``layout_seed``, ``num_beams``, ``lidar_range``: those of
-    the policy's training run)."""
+    """Runs the strict protocol on CPU envs kept for the whole run: per env id, one env for
+    each of its first ``layouts`` layouts (``layout_offset`` 0, 1, ...; on the GPU backend
+    these are training envs 0, 1, ...), which take the episodes in turn, episode ``e``
+    (task seed ``seed + e``) on layout ``e % layouts``. ``env_kwargs`` go to the task
+    (``layout_seed``, ``num_beams``, ``lidar_range``, ...: those of the policy's run)."""
 
-    def __init__(self, env_ids: list[str], episodes: int, seed: int, **env_kwargs):
+    def __init__(
+        self, env_ids: list[str], episodes: int, seed: int, layouts: int = 1, **env_kwargs
+    ):
         self.episodes = episodes
         self.seed = seed
         self.envs = {
-            env_id: make_single_env(env_id, collision_budget=1, **env_kwargs) for env_id in env_ids
+            env_id: [
+                make_single_env(env_id, collision_budget=1, layout_offset=offset, **env_kwargs)
+                for offset in range(layouts)
+            ]
+            for env_id in env_ids
         }
 
     def evaluate(
@@ -71,14 +79,15 @@ class Evaluator:
     ) -> dict[str, EvalMetrics]:
         """Metrics per env id; records the first ``record`` episodes into ``record_dir``."""
         return {
-            env_id: self._run(env, env_id, policy, device, record_dir, record)
-            for env_id, env in self.envs.items()
+            env_id: self._run(envs, env_id, policy, device, record_dir, record)
+            for env_id, envs in self.envs.items()
         }
 
-    def _run(self, env, env_id, policy, device, record_dir, record) -> EvalMetrics:
+    def _run(self, envs, env_id, policy, device, record_dir, record) -> EvalMetrics:
         max_steps = MAX_EPISODE_STEPS
         successes, lengths, scores, velocity_sum = 0, 0, 0.0, 0.0
         for episode in range(self.episodes):
+            env = envs[episode % len(envs)]
             obs, _ = env.reset(seed=self.seed + episode)
             rec = None
             if episode < record and record_dir is not None:
@@ -106,8 +115,9 @@ class Evaluator:
         )
 
     def close(self) -> None:
-        for env in self.envs.values():
-            env.close()
+        for envs in self.envs.values():
+            for env in envs:
+                env.close()
 
 
 def writable_dir(path: Path) -> Path:
@@ -133,7 +143,8 @@ def evaluate_checkpoint(cfg: EvalConfig, out_dir: Path) -> dict[str, float]:
     if cfg.layout_seed is not None:
         env_kwargs["layout_seed"] = cfg.layout_seed
     seed = train_cfg.eval_seed if cfg.seed is None else cfg.seed
-    evaluator = Evaluator([cfg.env_id], cfg.episodes, seed, **env_kwargs)
+    layouts = cfg.eval_layouts or min(train_cfg.eval_layouts, cfg.episodes)
+    evaluator = Evaluator([cfg.env_id], cfg.episodes, seed, layouts, **env_kwargs)
     try:
         metrics = evaluator.evaluate(
             lambda o: agent.act(o, deterministic=True),
@@ -148,6 +159,7 @@ def evaluate_checkpoint(cfg: EvalConfig, out_dir: Path) -> dict[str, float]:
         env_id=cfg.env_id,
         episodes=cfg.episodes,
         seed=seed,
+        eval_layouts=layouts,
         **metrics.as_dict(),
     )
     atomic_write(out_dir / "metrics.json", lambda p: p.write_text(json.dumps(result, indent=2)))

@@ -76,7 +76,7 @@ def train(cfg: TrainConfig, run_dir: Path) -> list[dict[str, Any]]:
         rng = torch.Generator(device=device)
         rng.manual_seed(cfg.seed)
         evaluator = Evaluator(
-            cfg.eval_env_ids, cfg.eval_episodes, cfg.eval_seed, **cfg.env_kwargs()
+            cfg.eval_env_ids, cfg.eval_episodes, cfg.eval_seed, cfg.eval_layouts, **cfg.env_kwargs()
         )
         cleanup.callback(evaluator.close)
         step, eval_rows = 0, []
