@@ -1,7 +1,8 @@
-"""Benchmark the MCBNav env: env vs physics floor, the LiDAR kernel, IR-SIM, and a GPU sweep.
+"""Benchmark the MCBNav env: env vs physics floor, the LiDAR kernel, IR-SIM, a GPU sweep, builds.
 
     python scripts/bench_env.py                            # CPU: (a) floor, (b) LiDAR, (c) IR-SIM
     python scripts/bench_env.py --sim-backend physx_cuda   # GPU: steps/s over num_envs 64..4096
+    python scripts/bench_env.py --build-only --num-envs 64 # (e) layouts + spawn tables, CPU
 
 (a) one CPU env of ``MCBNav-v0`` stepped through ``gym.make`` (random actions, reset when
 done; only ``step`` is timed) against the physics floor: the same env's scene and physics
@@ -14,6 +15,12 @@ Python loop.
 (c) IR-SIM (``ir-sim``, from the ``bench`` extra) on the same layout: one diff-drive disk
 robot, the same beams and range, the layout's convex pieces as polygon obstacles, the same
 control period, headless; a collided robot is moved to a free point (not timed).
+(d) one process per point, each with a timeout, printing as it goes (the build logs
+progress from 64 envs on). (e) the layouts and spawn tables of ``--num-envs`` training envs
+as ``MCBNavEnv._load_scene`` computes them, with no simulation, against the spawn tables of
+commit ``BASELINE_COMMIT`` (its ``tasks/geometry.py``, read with git) on the first
+``--baseline-envs`` of them, checked equal; the last line is ``build_s_per_env=<seconds>``
+(layouts plus spawn tables, current code).
 Every comparison alternates its sides in each repeat and prints the ratio per repeat.
 """
 
@@ -21,7 +28,9 @@ from __future__ import annotations
 
 import argparse
 import contextlib
+import importlib.util
 import io
+import logging
 import math
 import os
 import statistics
@@ -35,12 +44,16 @@ import numpy as np
 import torch
 
 import tasks  # noqa: F401  (registers the env ids)
+from agents import TurtleBot2
+from tasks.geometry import has_distant_partner
 from tasks.lidar import SegmentPlanes, cast_rays
 from tasks.mcb_nav import MCBNavEnv
 from tasks.scenes import FAMILIES
 
 ENV_ID = "MCBNav-v0"
 GPU_SWEEP = (64, 256, 1024, 4096)
+BASELINE_COMMIT = "f41d79a"
+"""The spawn tables' dense float64 computation, before the windowed one."""
 
 
 def make_env(**kwargs) -> gym.Env:
@@ -277,8 +290,14 @@ def gpu_point(num_envs: int, steps: int) -> None:
     """Steps/s of ``num_envs`` envs on physx_cuda (one process per point)."""
     from mcb_maniskill import make_vec_env
 
+    logging.basicConfig(level=logging.INFO, format="  %(message)s")  # the build's progress
+    start = time.perf_counter()
     vec = make_vec_env(ENV_ID, num_envs, "physx_cuda")
     vec.reset(seed=0)
+    build = time.perf_counter() - start
+    print(
+        f"  {num_envs:5d} envs: built in {build:.1f} s ({build / num_envs:.3f} s/env)", flush=True
+    )
     actions = random_actions(steps + 10, num_envs).to(vec.device)
     for action in actions[:10]:
         vec.step(action)
@@ -294,14 +313,96 @@ def gpu_point(num_envs: int, steps: int) -> None:
 
 
 def gpu_sweep(args) -> None:
-    print(f"(d) physx_cuda sweep, {args.gpu_steps} steps per point, one process per point")
+    print(
+        f"(d) physx_cuda sweep, {args.gpu_steps} steps per point, one process per point "
+        f"(at most {args.gpu_timeout:.0f} s each)",
+        flush=True,
+    )
     if not torch.cuda.is_available():
         print("  no CUDA device: nothing to sweep")
         return
     for n in args.gpu_num_envs:
         cmd = [sys.executable, __file__, "--gpu-point", str(n), "--gpu-steps", str(args.gpu_steps)]
-        result = subprocess.run(cmd, capture_output=True, text=True)
-        print(result.stdout.rstrip() or f"  {n:5d} envs: failed\n{result.stderr[-2000:]}")
+        try:
+            code = subprocess.run(cmd, timeout=args.gpu_timeout).returncode
+        except subprocess.TimeoutExpired:
+            print(f"  {n:5d} envs: no result within {args.gpu_timeout:.0f} s", flush=True)
+            continue
+        if code:
+            print(f"  {n:5d} envs: failed (exit status {code})", flush=True)
+
+
+# ---------------------------------------------------------------- (e) build
+
+
+def spawn_table(layout, rng: np.random.Generator, free_points, partner) -> tuple[np.ndarray, ...]:
+    """One env's spawn table as ``MCBNavEnv._load_scene`` builds it, with the given free-point
+    and partner functions: the points (subsampled with the layout's RNG) and partner flags."""
+    free = free_points(layout, TurtleBot2.footprint.bounding_radius, MCBNavEnv.SPAWN_MARGIN)
+    if len(free) > MCBNavEnv.MAX_SPAWN_POINTS:
+        free = free[rng.choice(len(free), MCBNavEnv.MAX_SPAWN_POINTS, replace=False)]
+    return free, partner(free)
+
+
+def baseline_geometry():
+    """``tasks/geometry.py`` of ``BASELINE_COMMIT`` as a module, or None without git."""
+    root = os.path.dirname(os.path.dirname(os.path.abspath(__file__)))
+    cmd = ["git", "-C", root, "show", f"{BASELINE_COMMIT}:tasks/geometry.py"]
+    result = subprocess.run(cmd, capture_output=True, text=True)
+    if result.returncode:
+        return None
+    path = os.path.join(tempfile.mkdtemp(), "baseline_geometry.py")
+    with open(path, "w") as f:
+        f.write(result.stdout)
+    spec = importlib.util.spec_from_file_location("baseline_geometry", path)
+    module = importlib.util.module_from_spec(spec)
+    sys.modules[spec.name] = module  # dataclasses look their module up
+    spec.loader.exec_module(module)
+    return module
+
+
+def bench_build(args) -> None:
+    n, distance = args.num_envs, MCBNavEnv.MIN_START_GOAL_DISTANCE
+    family, half = MCBNavEnv.LAYOUT_FAMILY, MCBNavEnv.ARENA_HALF_SIZE
+    print(f"(e) layouts + spawn tables of {n} {ENV_ID} envs, CPU, no simulation", flush=True)
+
+    def partner(free: np.ndarray) -> np.ndarray:
+        return has_distant_partner(free, distance)
+
+    def dense_partner(free: np.ndarray) -> np.ndarray:  # the baseline's all-pairs test
+        return np.linalg.norm(free[:, None] - free[None], axis=-1).max(1, initial=0.0) >= distance
+
+    layouts, tables, layout_s, table_s = [], [], 0.0, 0.0
+    for i in range(n):
+        rng = np.random.default_rng([0, i])
+        start = time.perf_counter()
+        layouts.append(FAMILIES[family](rng, half))
+        middle = time.perf_counter()
+        tables.append(spawn_table(layouts[-1], rng, type(layouts[-1]).free_points, partner))
+        layout_s += middle - start
+        table_s += time.perf_counter() - middle
+    layout_s, table_s = layout_s / n, table_s / n
+    print(f"  layouts {layout_s * 1e3:.1f} ms/env, spawn tables {table_s * 1e3:.1f} ms/env")
+    old = baseline_geometry() if args.baseline_envs else None
+    if old is None:
+        why = "no git history" if args.baseline_envs else "skipped"
+        print(f"  baseline {BASELINE_COMMIT} not run ({why})")
+    else:
+        k, differ = min(args.baseline_envs, n), 0
+        start = time.perf_counter()
+        for i in range(k):
+            rng = np.random.default_rng([0, i])
+            FAMILIES[family](rng, half)  # the RNG state that the layout's build left
+            free, flags = spawn_table(layouts[i], rng, old.Layout.free_points, dense_partner)
+            differ += not (
+                np.array_equal(free, tables[i][0]) and np.array_equal(flags, tables[i][1])
+            )
+        baseline = (time.perf_counter() - start) / k
+        print(
+            f"  {BASELINE_COMMIT}'s spawn tables, first {k} envs: {baseline * 1e3:.0f} ms/env, "
+            f"{baseline / table_s:.0f}x the current time; tables equal in {k - differ} of {k}"
+        )
+    print(f"build_s_per_env={layout_s + table_s:.4f}")
 
 
 # ---------------------------------------------------------------- main
@@ -385,6 +486,12 @@ def main() -> None:
     parser.add_argument("--distinct-layouts", type=int, default=64)
     parser.add_argument("--gpu-num-envs", type=int, nargs="+", default=list(GPU_SWEEP))
     parser.add_argument("--gpu-steps", type=int, default=200)
+    parser.add_argument("--gpu-timeout", type=float, default=1800.0, help="s per sweep point")
+    parser.add_argument("--build-only", action="store_true", help="only (e)")
+    parser.add_argument("--num-envs", type=int, default=64, help="envs built by (e)")
+    parser.add_argument(
+        "--baseline-envs", type=int, default=8, help="of them timed by the baseline"
+    )
     parser.add_argument("--gpu-point", type=int, help=argparse.SUPPRESS)
     args = parser.parse_args()
     torch.set_num_threads(args.threads)
@@ -392,6 +499,8 @@ def main() -> None:
         gpu_point(args.gpu_point, args.gpu_steps)
     elif args.sim_backend == "physx_cuda":
         gpu_sweep(args)
+    elif args.build_only:
+        bench_build(args)
     elif args.lidar_only:
         bench_lidar(args)
     else:

@@ -1,0 +1,176 @@
+"""Self-check of the GPU path on one NVIDIA GPU (about 5 minutes): `python scripts/gpu_check.py`.
+
+Asserts and prints, on ``physx_cuda`` with 64 envs of ``MCBNav-v0``:
+
+1. the build time per env (layouts, spawn tables, actors, GPU initialisation, first reset);
+2. the observation's shape, device and finiteness, and LiDAR ranges within range;
+3. the footprint gap after a reset (above 0.05 m for every env);
+4. the drive response: action [1, 0] gives about 0.5 m/s, [-1, 1] about 0 m/s and 1.57 rad/s;
+5. over 150 random steps with K = 2 (partial resets of done envs): collisions occur and at
+   least 90 % of them are flagged by the contact force; no collision on the first step after
+   a reset; ``collision_count`` is 0 in the reset info; ``final_obs`` differs from ``obs``
+   for done envs (through the trainer's ``make_vec_env``);
+6. the peak GPU memory;
+
+then trains 64 envs for 16,384 steps, resumes the run to 24,576 steps and evaluates its
+checkpoint with ``eval.py`` on ``device=cuda`` and on ``device=cpu``. The run directories
+go to ``--out`` (default: a new temporary directory). Exits non-zero on the first failed
+check, or at once without CUDA.
+"""
+
+from __future__ import annotations
+
+import argparse
+import csv
+import json
+import subprocess
+import sys
+import tempfile
+import time
+from pathlib import Path
+
+import torch
+
+ENV_ID = "MCBNav-v0"
+NUM_ENVS = 64
+ROOT = Path(__file__).resolve().parent.parent
+TRAIN = ["protocol=gpu", f"num_envs={NUM_ENVS}", "eval_every=8192", "eval_episodes=10"]
+
+
+class CheckFailed(Exception):
+    """A check of this script did not hold."""
+
+
+def check(condition: bool, message: str) -> None:
+    if not condition:
+        raise CheckFailed(message)
+
+
+def report(name: str, value: str) -> None:
+    print(f"  {name:48s} {value}", flush=True)
+
+
+def env_checks() -> None:
+    from mcb_maniskill import make_vec_env
+    from mcb_maniskill.vec_env import make_single_env
+
+    start = time.perf_counter()
+    env = make_single_env(ENV_ID, "physx_cuda", NUM_ENVS, collision_budget=2)
+    per_env = (time.perf_counter() - start) / NUM_ENVS
+    report(f"build ({NUM_ENVS} envs, incl. GPU init and reset)", f"{per_env:.3f} s per env")
+    check(per_env < 1.0, f"build took {per_env:.2f} s per env (limit 1 s)")
+    u = env.unwrapped
+    obs, _ = env.reset(seed=0)
+    lidar = obs[:, : u.num_beams]
+    report("observation", f"{tuple(obs.shape)} on {obs.device}")
+    check(obs.shape == (NUM_ENVS, u.num_beams + 4), f"observation shape {tuple(obs.shape)}")
+    check(obs.device.type == "cuda", f"observation on {obs.device}, not on the GPU")
+    check(bool(torch.isfinite(obs).all()), "observation has NaN or inf")
+    check(bool(((lidar >= 0) & (lidar <= u.lidar_range)).all()), "LiDAR outside [0, range]")
+    gap = u.footprint_gap().min().item()
+    report("smallest footprint gap after reset", f"{gap:.3f} m")
+    check(gap > 0.05, f"a base starts {gap:.3f} m from the layout (need > 0.05 m)")
+
+    for action, expect in (([1.0, 0.0], (0.5, 0.0)), ([-1.0, 1.0], (0.0, torch.pi / 2))):
+        env.reset(seed=1)
+        for _ in range(3):
+            obs, *_ = env.step(torch.tensor([action], device=u.device).expand(NUM_ENVS, 2))
+        v, w = obs[:, -2].median().item(), obs[:, -1].median().item()
+        report(f"drive response to {action}", f"v {v:.3f} m/s, w {w:.3f} rad/s (median)")
+        check(abs(v - expect[0]) < 0.05 and abs(w - expect[1]) < 0.05, f"expected {expect}")
+
+    collisions, flagged, fresh = 0, 0, torch.zeros(NUM_ENVS, dtype=torch.bool, device=u.device)
+    env.reset(seed=2)
+    generator = torch.Generator(device=u.device).manual_seed(0)
+    for _ in range(150):
+        action = torch.rand(NUM_ENVS, 2, generator=generator, device=u.device) * 2 - 1
+        _, _, terminated, truncated, info = env.step(action)
+        collision = info["collision"]
+        contact = u.agent.contact_force() > u.CONTACT_FORCE_THRESHOLD
+        check(not bool((collision & fresh).any()), "a collision on the first step after reset")
+        collisions += int(collision.sum())
+        flagged += int((collision & contact).sum())
+        done = terminated | truncated
+        fresh = done.clone()
+        if done.any():
+            idx = done.nonzero().squeeze(1)
+            _, reset_info = env.reset(options=dict(env_idx=idx))
+            check(bool((reset_info["collision_count"][idx] == 0).all()), "count kept on reset")
+    share = flagged / max(collisions, 1)
+    report("collisions in 150 random steps", f"{collisions}, {share:.1%} by the contact force")
+    check(collisions > 0, "no collision in 150 random steps")
+    check(share >= 0.9, f"only {share:.1%} of the collisions had a contact force")
+    env.close()
+
+    vec = make_vec_env(ENV_ID, NUM_ENVS, "physx_cuda", collision_budget=2)
+    vec.reset(seed=3)
+    done_rows, differ = 0, 0
+    for _ in range(60):
+        res = vec.step(torch.rand(NUM_ENVS, 2, generator=generator, device=vec.device) * 2 - 1)
+        done = res.done
+        done_rows += int(done.sum())
+        differ += int((res.final_obs[done] != res.obs[done]).any(dim=1).sum())
+    report("done envs with final_obs != obs (make_vec_env)", f"{differ} of {done_rows}")
+    check(done_rows > 0 and differ == done_rows, "final_obs equals obs for a done env")
+    vec.close()
+    free, total = torch.cuda.mem_get_info()
+    report(
+        "peak GPU memory",
+        f"{torch.cuda.max_memory_allocated() / 2**20:.0f} MiB by torch, "
+        f"{(total - free) / 2**20:.0f} of {total / 2**20:.0f} MiB in use on the device",
+    )
+
+
+def run(args: list[str], timeout: float) -> None:
+    start = time.perf_counter()
+    result = subprocess.run(
+        [sys.executable, *args], cwd=ROOT, capture_output=True, text=True, timeout=timeout
+    )
+    tail = (result.stdout + result.stderr)[-1500:]
+    check(result.returncode == 0, f"{' '.join(args)} exited with {result.returncode}:\n{tail}")
+    report(" ".join(args[:1] + args[-2:])[:48], f"ok in {time.perf_counter() - start:.0f} s")
+
+
+def training_checks(out: Path) -> None:
+    run_dir = out / "train"
+    train = ["scripts/train.py", *TRAIN, f"hydra.run.dir={run_dir}"]
+    run([*train, "total_steps=16384"], timeout=240)
+    run([*train, "total_steps=24576", "resume=true"], timeout=180)
+    with (run_dir / "eval.csv").open() as f:
+        steps = sorted({int(row["step"]) for row in csv.DictReader(f)})
+    check(steps == [8192, 16384, 24576], f"eval.csv has the steps {steps}")
+    for device in ("cuda", "cpu"):
+        eval_dir = out / f"eval_{device}"
+        run(
+            [
+                "scripts/eval.py",
+                f"checkpoint={run_dir / 'checkpoint.pt'}",
+                "episodes=10",
+                f"device={device}",
+                f"hydra.run.dir={eval_dir}",
+            ],
+            timeout=120,
+        )
+        metrics = json.loads((eval_dir / "metrics.json").read_text())
+        report(f"eval.py device={device}", f"SR {metrics['sr']:.2f}, AEL {metrics['ael']:.1f}")
+
+
+def main() -> None:
+    parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
+    parser.add_argument("--out", type=Path, help="run directories (default: a temporary one)")
+    args = parser.parse_args()
+    if not torch.cuda.is_available():
+        sys.exit("gpu_check: no CUDA device is available; this check needs an NVIDIA GPU")
+    out = args.out or Path(tempfile.mkdtemp(prefix="mcb_gpu_check_"))
+    start = time.perf_counter()
+    print(f"gpu_check on {torch.cuda.get_device_name()}, runs in {out}", flush=True)
+    try:
+        env_checks()
+        training_checks(out)
+    except (CheckFailed, subprocess.TimeoutExpired) as err:
+        sys.exit(f"gpu_check FAILED: {err}")
+    print(f"gpu_check passed in {time.perf_counter() - start:.0f} s")
+
+
+if __name__ == "__main__":
+    main()
