@@ -29,8 +29,8 @@ INFO_KEYS = (
     "heading",
     "pose",
 )
-"""Per-step info keys that :class:`StepResult` carries (DESIGN.md env contract, plus the
-planar pose ``[N, 3]`` after the step, for recordings)."""
+"""Per-step info keys that :class:`StepResult` carries (the env contract of docs/architecture.md,
+with the planar pose ``[N, 3]`` after the step, for recordings)."""
 
 GPU_SIM_BACKENDS = ("physx_cuda", "gpu", "cuda")
 """``sim_backend`` names of ManiSkill's GPU simulation."""

@@ -1,4 +1,4 @@
-"""The observation and info contract of DESIGN.md, over a random rollout."""
+"""The observation and info contract (docs/architecture.md), over a random rollout."""
 
 from __future__ import annotations
 
