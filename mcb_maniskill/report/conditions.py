@@ -88,9 +88,9 @@ def group_conditions(runs: Sequence[Run]) -> list[Condition]:
     Raises :class:`ReportError` when a method and seed is more than one run of a condition."""
     by_setting = group(runs, lambda r: r.setting)
     settings = sorted(by_setting)
-    names = _names([{k: json.loads(v) for k, v in s} for s in settings])
+    decoded = [{k: json.loads(v) for k, v in s} for s in settings]
     conditions = []
-    for setting, name in zip(settings, names, strict=True):
+    for setting, values, name in zip(settings, decoded, _names(decoded), strict=True):
         own = by_setting[setting]
         have = {(r.method, r.seed) for r in own if r.budget == 1}
         shared = tuple(
@@ -103,7 +103,6 @@ def group_conditions(runs: Sequence[Run]) -> list[Condition]:
         )
         members = (*own, *shared)
         _check_unique(members, name)
-        values = {k: json.loads(v) for k, v in setting}
         conditions.append(Condition(name, values, members, shared))
     conditions.sort(key=lambda c: c.name)
     if shared_count := sum(len(c.shared) for c in conditions):
