@@ -463,3 +463,39 @@ class MCBNavUnseenEnv(MCBNavEnv):
     """
 
     LAYOUT_FAMILY = "unseen"
+
+
+@register_env("MCBNavHard-v0", max_episode_steps=MAX_EPISODE_STEPS)
+class MCBNavHardEnv(MCBNavEnv):
+    """
+    **Task Description:**
+    The navigation task of ``MCBNav-v0`` in a harder training family: two dividers split
+    the arena into three strips, each divider open only at one narrow (0.5 m) passage;
+    three U-shaped dead ends (0.8-1.0 m wide inside, deep enough to drive in) and 20
+    scattered training shapes. Most start/goal pairs are joined only through one or two
+    narrow passages.
+
+    **Randomizations:** as ``MCBNav-v0``.
+
+    **Success Conditions:** as ``MCBNav-v0``.
+    """
+
+    LAYOUT_FAMILY = "hard"
+    SPAWN_MARGIN = 0.04
+
+
+@register_env("MCBNavHardUnseen-v0", max_episode_steps=MAX_EPISODE_STEPS)
+class MCBNavHardUnseenEnv(MCBNavEnv):
+    """
+    **Task Description:**
+    The unseen family of the hard pair: two short narrow corridors, three U-shaped dead
+    ends and 26 scattered unseen shapes (U-shapes, triangles, concave blobs, thin walls,
+    posts), never used in training.
+
+    **Randomizations:** as ``MCBNav-v0``.
+
+    **Success Conditions:** as ``MCBNav-v0``.
+    """
+
+    LAYOUT_FAMILY = "hard_unseen"
+    SPAWN_MARGIN = 0.04

@@ -101,12 +101,13 @@ def _scatter(
     count: int,
     keep_out: list[tuple[float, float, float]],
     spacing: float,
-) -> None:
-    """Place ``count`` random shapes, keeping bounding circles ``spacing`` apart."""
+) -> list[tuple[float, float, float]]:
+    """Place ``count`` random shapes, keeping bounding circles ``spacing`` apart; returns
+    ``keep_out`` plus the placed shapes' bounding circles."""
     placed = list(keep_out)
     for _ in range(200 * count):
         if len(placed) - len(keep_out) == count:
-            return
+            break
         shape = shapes[rng.integers(len(shapes))]
         local, radius = shape(rng)
         lim = layout.half_size - radius - 0.1
@@ -117,6 +118,7 @@ def _scatter(
         polys = [transform_polygon(p, cx, cy, yaw) for p in local]
         layout.obstacles.append(Obstacle(polys, kind=shape.__name__))
         placed.append((cx, cy, radius))
+    return placed
 
 
 def _rotate_layout(layout: Layout, quarter_turns: int) -> None:
@@ -169,7 +171,78 @@ def unseen_layout(rng: np.random.Generator, half_size: float = 2.5) -> Layout:
     return layout
 
 
+HARD_OBSTACLES = 40
+HARD_UNSEEN_OBSTACLES = 44
+HARD_TRAPS = 3
+"""The hard families: scattered obstacles besides the dividers (or corridors), and U-shaped
+dead ends whose mouth is wide enough to drive in and turn on the spot."""
+
+
+def trap(rng: np.random.Generator) -> tuple[list[np.ndarray], float]:
+    """A U-shaped dead end, open towards +y: 0.7-0.8 m wide inside, 0.5-0.7 m deep."""
+    half, depth, t = rng.uniform(0.35, 0.4), rng.uniform(0.5, 0.7), 0.05
+    pieces = [
+        box_polygon(0.0, -depth / 2 - t, half + 2 * t, t),
+        box_polygon(-half - t, 0.0, t, depth / 2),
+        box_polygon(half + t, 0.0, t, depth / 2),
+    ]
+    return pieces, float(np.hypot(half + 2 * t, depth / 2 + 2 * t))
+
+
+def _walls_with_gaps(x: float, gaps: list[tuple[float, float]], half_size: float) -> Obstacle:
+    """A thin wall along ``x = const`` across the arena, open at ``(centre, width)`` gaps."""
+    cuts = [-half_size]
+    for centre, width in sorted(gaps):
+        cuts += [centre - width / 2, centre + width / 2]
+    cuts.append(half_size)
+    pieces = [
+        box_polygon(x, (a + b) / 2, 0.05, (b - a) / 2)
+        for a, b in zip(cuts[::2], cuts[1::2], strict=True)
+        if b - a > 1e-3
+    ]
+    return Obstacle(pieces, kind="divider")
+
+
+def hard_layout(rng: np.random.Generator, half_size: float = 2.5) -> Layout:
+    """Two dividers, each open only at one narrow passage, U-shaped traps and denser
+    training shapes: most start/goal pairs are joined only through narrow passages."""
+    layout = Layout(half_size)
+    keep_out = []
+    for side in (-1, 1):
+        x = side * half_size / 3 + rng.uniform(-0.3, 0.3)
+        centre = rng.uniform(-half_size + 0.6, half_size - 0.6)
+        layout.obstacles.append(_walls_with_gaps(x, [(centre, NARROW_GAP)], half_size))
+        keep_out += [(x, y, 0.05) for y in np.linspace(-half_size, half_size, 21)]
+        keep_out.append((x, centre, 0.9))
+    keep_out = _scatter(rng, layout, [trap], HARD_TRAPS, keep_out, spacing=0.3)
+    _scatter(rng, layout, TRAIN_SHAPES, HARD_OBSTACLES, keep_out, spacing=0.3)
+    _rotate_layout(layout, int(rng.integers(4)))
+    return layout
+
+
+def hard_unseen_layout(rng: np.random.Generator, half_size: float = 2.5) -> Layout:
+    """Two dividers, each passable only through one short narrow corridor, U-shaped traps
+    and denser unseen shapes."""
+    layout = Layout(half_size)
+    keep_out = []
+    offset = NARROW_GAP / 2 + 0.04
+    for side in (-1, 1):
+        x = side * half_size / 3 + rng.uniform(-0.3, 0.3)
+        centre, length = rng.uniform(-half_size + 0.8, half_size - 0.8), rng.uniform(0.8, 1.2)
+        divider = _walls_with_gaps(x, [(centre, 2 * offset + 0.08)], half_size)
+        divider.polygons += [box_polygon(x, centre + s * offset, length / 2, 0.04) for s in (-1, 1)]
+        divider.kind = "corridor_divider"
+        layout.obstacles.append(divider)
+        keep_out += [(x, y, 0.05) for y in np.linspace(-half_size, half_size, 21)]
+        keep_out.append((x, centre, length / 2 + 0.6))
+    keep_out = _scatter(rng, layout, [trap], HARD_TRAPS, keep_out, spacing=0.3)
+    _scatter(rng, layout, UNSEEN_SHAPES, HARD_UNSEEN_OBSTACLES, keep_out, spacing=0.28)
+    return layout
+
+
 FAMILIES: dict[str, Callable[[np.random.Generator, float], Layout]] = {
     "train": training_layout,
     "unseen": unseen_layout,
+    "hard": hard_layout,
+    "hard_unseen": hard_unseen_layout,
 }

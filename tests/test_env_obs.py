@@ -8,7 +8,8 @@ import numpy as np
 import pytest
 import torch
 
-ENV_IDS = ("MCBNav-v0", "MCBNavUnseen-v0")
+from mcb_maniskill.config import ENV_IDS
+
 INFO_DTYPES = {
     "success": (torch.bool,),
     "collision": (torch.bool,),

@@ -6,12 +6,12 @@ import numpy as np
 import pytest
 import torch
 
+from mcb_maniskill.config import ENV_IDS
 from mcb_maniskill.vec_env import make_vec_env
 from tasks import MCBNavEnv
 from tasks.geometry import Layout, point_clearance
 from tasks.scenes import FAMILIES
 
-ENV_IDS = ("MCBNav-v0", "MCBNavUnseen-v0")
 FAMILY_OF = {"MCBNav-v0": "train", "MCBNavUnseen-v0": "unseen"}
 ROBOT_DIAMETER = 0.36
 

@@ -1,0 +1,64 @@
+"""The hard task pair's layout families: denser, with dead ends, and crossable only
+through narrow passages that still fit the robot."""
+
+from __future__ import annotations
+
+import itertools
+
+import numpy as np
+import pytest
+
+from tasks.geometry import has_distant_partner
+from tasks.scenes import FAMILIES, NARROW_GAP
+
+ROBOT_RADIUS, SPAWN_MARGIN, HALF = 0.18, 0.12, 3.5
+DIVIDERS = {"hard": "divider", "hard_unseen": "corridor_divider"}
+
+
+def layouts(family: str, seeds=range(4)):
+    return [FAMILIES[family](np.random.default_rng([seed, 0]), HALF) for seed in seeds]
+
+
+@pytest.mark.parametrize("family", DIVIDERS)
+def test_one_free_region_reaches_across_every_divider(family):
+    """The spawn region is one connected component, so free points on both sides of a
+    divider prove that a start/goal pair across it is joined through its passage."""
+    for layout in layouts(family):
+        free = layout.free_points(ROBOT_RADIUS, SPAWN_MARGIN)
+        assert has_distant_partner(free, 3.5).any()  # a start/goal pair 3.5 m apart
+        dividers = [o for o in layout.obstacles if o.kind == DIVIDERS[family]]
+        assert len(dividers) == 2
+        for divider in dividers:
+            points = np.concatenate(divider.polygons)
+            axis = int(np.argmin(np.ptp(points, axis=0)))  # the divider's thin direction
+            centre = points[:, axis].mean()
+            assert (free[:, axis] < centre - 0.3).any() and (free[:, axis] > centre + 0.3).any()
+
+
+@pytest.mark.parametrize("family", DIVIDERS)
+def test_each_divider_has_one_narrow_passage_wider_than_the_robot(family):
+    for layout in layouts(family):
+        for divider in (o for o in layout.obstacles if o.kind == DIVIDERS[family]):
+            points = np.concatenate(divider.polygons)
+            axis = int(np.argmin(np.ptp(points, axis=0)))  # across the divider
+            along = 1 - axis
+            walls = [p for p in divider.polygons if np.ptp(p[:, along]) > np.ptp(p[:, axis])]
+            spans = sorted((p[:, along].min(), p[:, along].max()) for p in walls)
+            gaps = [b[0] - a[1] for a, b in itertools.pairwise(spans)]
+            assert len(gaps) == 1  # one opening in the wall across the arena
+            corridor = [p for p in divider.polygons if not any(p is w for w in walls)]
+            if corridor:  # the opening is a corridor: its walls set the width
+                inner = sorted((p[:, along].min(), p[:, along].max()) for p in corridor)
+                width = inner[1][0] - inner[0][1]
+            else:
+                width = gaps[0]
+            assert 2 * ROBOT_RADIUS < width <= NARROW_GAP + 1e-6
+
+
+@pytest.mark.parametrize("hard, easy", [("hard", "train"), ("hard_unseen", "unseen")])
+def test_hard_families_are_denser_and_have_dead_ends(hard, easy):
+    for h, e in zip(layouts(hard), layouts(easy), strict=True):
+        assert len(h.obstacles) > len(e.obstacles)
+        assert sum(o.kind == "trap" for o in h.obstacles) == 3
+        free_h = len(h.free_points(ROBOT_RADIUS, SPAWN_MARGIN))
+        assert free_h < len(e.free_points(ROBOT_RADIUS, SPAWN_MARGIN))
