@@ -230,7 +230,7 @@ def test_eval_script_uses_the_run_lidar_and_tasks(tmp_path):
         k: row[k] for k in ("sr", "av", "ael", "ans")
     }
     evaluator = Evaluator(["MCBNav-v0"], 1, 0, **cfg.env_kwargs())
-    obs, _ = evaluator.envs["MCBNav-v0"].reset(seed=0)
+    obs, _ = evaluator.envs["MCBNav-v0"][0].reset(seed=0)
     evaluator.close()
     assert obs.shape == (1, 16) and obs[0, :12].max() <= 2.0
 
