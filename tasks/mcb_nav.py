@@ -13,6 +13,7 @@ from typing import Any
 import numpy as np
 import sapien
 import torch
+from mani_skill.agents.registration import REGISTERED_AGENTS
 from mani_skill.envs.sapien_env import BaseEnv
 from mani_skill.utils.registration import register_env
 from mani_skill.utils.structs.types import GPUMemoryConfig, SimConfig
@@ -21,7 +22,7 @@ from agents import MobileBase
 
 from .geometry import Layout, has_distant_partner, prism_mesh
 from .lidar import SegmentPlanes, cast_rays
-from .scenes import FAMILIES
+from .scenes import layout_scale, make_layout
 
 MAX_EPISODE_STEPS = 200
 """Episode horizon T_max of both tasks (truncation)."""
@@ -96,6 +97,8 @@ class MCBNavEnv(BaseEnv):
     - layouts (arena 7 m x 7 m, obstacle family of the env id) are generated per
       parallel env from ``(layout_seed, layout_offset + env index)`` and persist across
       resets: the same seed gives the same layout, different envs different layouts;
+      for a base larger than rect_base (Scout Mini, Go2) the whole layout is zoomed by
+      ``layout_scale`` (:func:`tasks.scenes.layout_scale`), 1 for turtlebot2 and rect_base;
     - on every global reset: a start position and goal on the collision-free reachable
       region, at least ``MIN_START_GOAL_DISTANCE`` apart, and a uniform start heading.
 
@@ -188,6 +191,8 @@ class MCBNavEnv(BaseEnv):
         self.layout_seed = int(layout_seed)
         self.layout_offset = int(layout_offset)
         self.contact_model = contact_model
+        footprint = REGISTERED_AGENTS[robot_uids].agent_cls.footprint
+        self.layout_scale = layout_scale(footprint.bounding_radius)  # 1 up to rect_base
         super().__init__(*args, robot_uids=robot_uids, **kwargs)
 
     @property
@@ -195,7 +200,7 @@ class MCBNavEnv(BaseEnv):
         return SimConfig(
             sim_freq=20,
             control_freq=5,
-            spacing=2 * self.ARENA_HALF_SIZE + 2.0,
+            spacing=2 * self.ARENA_HALF_SIZE * self.layout_scale + 2.0,
             gpu_memory_config=GPUMemoryConfig(
                 max_rigid_contact_count=2**20, max_rigid_patch_count=2**18
             ),
@@ -223,7 +228,9 @@ class MCBNavEnv(BaseEnv):
         start = time.perf_counter()
         for i in range(self.num_envs):
             rng = np.random.default_rng([self.layout_seed, self.layout_offset + i])
-            layout = FAMILIES[self.LAYOUT_FAMILY](rng, self.ARENA_HALF_SIZE)
+            layout = make_layout(
+                self.LAYOUT_FAMILY, rng, self.ARENA_HALF_SIZE, self.layout_scale
+            )
             free = layout.free_points(radius, self.SPAWN_MARGIN)
             if len(free) > self.MAX_SPAWN_POINTS:
                 free = free[rng.choice(len(free), self.MAX_SPAWN_POINTS, replace=False)]

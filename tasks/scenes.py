@@ -6,6 +6,9 @@ divider wall that has one narrow and one wide opening and adds cylinders, boxes,
 convex blobs and L-shapes. The unseen family uses other shapes (U-shapes, triangles,
 concave blobs, thin walls, small posts), is denser, and its narrow passage is a short
 corridor between two parallel walls.
+
+The families are drawn for bases up to rect_base's size; :func:`make_layout` zooms them
+for larger ones (:func:`layout_scale`).
 """
 
 from __future__ import annotations
@@ -246,3 +249,34 @@ FAMILIES: dict[str, Callable[[np.random.Generator, float], Layout]] = {
     "hard": hard_layout,
     "hard_unseen": hard_unseen_layout,
 }
+
+DESIGN_RADIUS = 0.25
+"""Bounding radius in metres of the largest base the layouts are drawn for: rect_base's
+0.40 m x 0.30 m box (the TurtleBot2 disk's is 0.18 m)."""
+
+
+def layout_scale(bounding_radius: float) -> float:
+    """The zoom of the layouts for a base of ``bounding_radius``.
+
+    Exactly 1 up to :data:`DESIGN_RADIUS`, so turtlebot2 and rect_base get today's layouts
+    bit for bit; above it ``bounding_radius / DESIGN_RADIUS``, so a larger base (Scout
+    Mini 1.69, Go2 1.53) stands to its arena, obstacles, gaps and passages as rect_base
+    does to the unscaled ones, and each narrow passage stays wider than the base. Paths
+    grow by the same factor, against a horizon that does not.
+    """
+    return max(1.0, bounding_radius / DESIGN_RADIUS)
+
+
+def make_layout(
+    family: str, rng: np.random.Generator, half_size: float, scale: float = 1.0
+) -> Layout:
+    """A layout of ``family`` (a key of :data:`FAMILIES`) zoomed by ``scale`` about the
+    arena centre: arena, obstacles, gaps and passages (heights stay); the family's own
+    layout object when ``scale`` is 1."""
+    layout = FAMILIES[family](rng, half_size)
+    if scale == 1.0:
+        return layout
+    obstacles = [
+        Obstacle([p * scale for p in o.polygons], o.height, o.kind) for o in layout.obstacles
+    ]
+    return Layout(half_size * scale, obstacles, layout.wall_thickness, layout.wall_height)

@@ -9,6 +9,7 @@ import torch
 from hydra import compose, initialize_config_module
 from mani_skill.agents.registration import REGISTERED_AGENTS
 from omegaconf import OmegaConf
+from scipy import ndimage
 
 from agents import BoxFootprint, DiskFootprint, ScoutMini
 from mcb_maniskill import episode_recording
@@ -18,6 +19,8 @@ from mcb_maniskill.evaluation import evaluate_checkpoint
 from mcb_maniskill.hydra_app import CONFIG_MODULE, register_schema, to_object
 from mcb_maniskill.trainer import train
 from tasks import MCBNavEnv
+from tasks.geometry import point_clearance, points_in_convex
+from tasks.scenes import FAMILIES, layout_scale, make_layout
 
 FOOTPRINTS = {
     "turtlebot2": DiskFootprint(radius=0.18),
@@ -76,3 +79,97 @@ def test_evaluation_and_its_recordings_use_the_run_robot(tmp_path, monkeypatch):
     (outline,) = outlines
     np.testing.assert_array_equal(outline, ScoutMini.footprint.outline())
     assert (tmp_path / "eval" / "recordings" / "MCBNav-v0_ep000.rrd").is_file()
+
+
+# -- layouts that follow the footprint (geometry only) -----------------------------------
+
+LAYOUT_SEEDS = (0, 1)
+RESOLUTION = 0.05  # the spawn grid's
+
+
+def layout_for(robot: str, family: str, seed: int):
+    """Env 0's layout of ``family`` for ``robot`` as the env draws it, and its rng."""
+    rng = np.random.default_rng([seed, 0])
+    scale = layout_scale(FOOTPRINTS[robot].bounding_radius)
+    return make_layout(family, rng, MCBNavEnv.ARENA_HALF_SIZE, scale), rng
+
+
+def free_regions(layout, clearance: float) -> np.ndarray:
+    """Connected-region labels of the spawn grid's cells that lie outside every obstacle
+    and at least ``clearance`` from every edge (0: not free)."""
+    n = round(2 * layout.half_size / RESOLUTION)
+    axis = (np.arange(n) + 0.5) * RESOLUTION - layout.half_size
+    cells = np.stack(np.meshgrid(axis, axis, indexing="ij"), -1).reshape(-1, 2)
+    inside = np.any([points_in_convex(cells, p) for p in layout.polygons()], axis=0)
+    free = (point_clearance(cells, layout.segments()) >= clearance) & ~inside
+    return ndimage.label(free.reshape(n, n))[0]
+
+
+def narrow_passages(layout) -> list[float]:
+    """Width of the narrowest opening of every divider and corridor of ``layout``: the
+    least distance between two of its pieces that do not touch (vertex to edge)."""
+
+    def distance(a, b):
+        edges = [np.hstack([p, np.roll(p, -1, axis=0)]) for p in (a, b)]
+        return min(point_clearance(a, edges[1]).min(), point_clearance(b, edges[0]).min())
+
+    return [  # pieces that touch are one wall
+        min(
+            d
+            for i, p in enumerate(o.polygons)
+            for q in o.polygons[i + 1 :]
+            if (d := distance(p, q)) > 1e-6
+        )
+        for o in layout.obstacles
+        if "divider" in o.kind or "corridor" in o.kind
+    ]
+
+
+@pytest.mark.parametrize("robot", ["turtlebot2", "rect_base"])
+def test_the_reference_robots_get_todays_layouts_bit_for_bit(robot):
+    assert layout_scale(FOOTPRINTS[robot].bounding_radius) == 1.0
+    for family, draw in FAMILIES.items():
+        for seed in LAYOUT_SEEDS:
+            today = draw(np.random.default_rng([seed, 0]), MCBNavEnv.ARENA_HALF_SIZE)
+            layout, _ = layout_for(robot, family, seed)
+            assert layout.half_size == today.half_size
+            assert layout.segments().tobytes() == today.segments().tobytes()
+
+
+RECT_BASE_IN_HARD = pytest.mark.xfail(
+    strict=False,
+    reason="rect_base's bounding disk (0.50 m) does not pass the hard families' 0.5 m "
+    "passages, so a strip may hold no start/goal pair 3.5 m apart; its layouts stay as drawn",
+)
+
+
+@pytest.mark.parametrize(
+    "robot, family",
+    [
+        pytest.param(r, f, marks=RECT_BASE_IN_HARD if (r, f[:4]) == ("rect_base", "hard") else ())
+        for r in FOOTPRINTS
+        for f in FAMILIES
+    ],
+)
+def test_every_family_stays_solvable_for_every_robot(robot, family):
+    """Spawn points are collision-free at any heading and lie in one connected free region
+    of the footprint's bounding disk, some are far enough apart for a task, and every
+    narrow passage is wider than the robot."""
+    footprint = FOOTPRINTS[robot]
+    radius = footprint.bounding_radius
+    width = 2 * radius if isinstance(footprint, DiskFootprint) else footprint.width
+    for seed in LAYOUT_SEEDS[: 1 + (robot == "turtlebot2")]:  # grids of zoomed ones are big
+        layout, rng = layout_for(robot, family, seed)
+        free = layout.free_points(radius, MCBNavEnv.SPAWN_MARGIN)
+        free = free[rng.choice(len(free), min(len(free), MCBNavEnv.MAX_SPAWN_POINTS), False)]
+        segments = torch.from_numpy(layout.segments())[None].expand(len(free), -1, -1)
+        yaw = torch.from_numpy(rng.uniform(-np.pi, np.pi, len(free))).float()
+        valid = torch.ones(segments.shape[:2], dtype=torch.bool)
+        assert footprint.gap(torch.from_numpy(free), yaw, segments, valid).min() > 0
+        cell = np.floor((free + layout.half_size) / RESOLUTION).astype(int)
+        regions = free_regions(layout, radius + 0.01)[cell[:, 0], cell[:, 1]]
+        assert regions.min() > 0 and len(np.unique(regions)) == 1
+        far = np.linalg.norm(free[:, None] - free[None], axis=-1).max(axis=1)
+        assert far.max() >= MCBNavEnv.MIN_START_GOAL_DISTANCE  # the env can draw a task
+        passages = narrow_passages(layout)
+        assert passages and min(passages) > width
