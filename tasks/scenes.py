@@ -104,24 +104,32 @@ def _scatter(
     count: int,
     keep_out: list[tuple[float, float, float]],
     spacing: float,
+    keep_out_spacing: float | None = None,
 ) -> list[tuple[float, float, float]]:
-    """Place ``count`` random shapes, keeping bounding circles ``spacing`` apart; returns
-    ``keep_out`` plus the placed shapes' bounding circles."""
-    placed = list(keep_out)
+    """Place ``count`` random shapes, keeping bounding circles ``spacing`` apart from each
+    other and ``keep_out_spacing`` (default ``spacing``) from the ``keep_out`` circles;
+    returns ``keep_out`` plus the placed shapes' bounding circles."""
+    circles = np.zeros((len(keep_out) + count, 4))  # x, y, radius, margin to a new shape
+    circles[: len(keep_out), :3] = np.reshape(keep_out, (-1, 3))
+    circles[: len(keep_out), 3] = spacing if keep_out_spacing is None else keep_out_spacing
+    circles[len(keep_out) :, 3] = spacing
+    n = len(keep_out)
     for _ in range(200 * count):
-        if len(placed) - len(keep_out) == count:
+        if n - len(keep_out) == count:
             break
         shape = shapes[rng.integers(len(shapes))]
         local, radius = shape(rng)
         lim = layout.half_size - radius - 0.1
         cx, cy = rng.uniform(-lim, lim, 2)
-        if any(np.hypot(cx - x, cy - y) < radius + r + spacing for x, y, r in placed):
+        x, y, r, margin = circles[:n].T
+        if (np.hypot(cx - x, cy - y) < radius + r + margin).any():
             continue
         yaw = rng.uniform(-np.pi, np.pi)
         polys = [transform_polygon(p, cx, cy, yaw) for p in local]
         layout.obstacles.append(Obstacle(polys, kind=shape.__name__))
-        placed.append((cx, cy, radius))
-    return placed
+        circles[n, :3] = cx, cy, radius
+        n += 1
+    return [tuple(c) for c in circles[:n, :3].tolist()]
 
 
 def _rotate_layout(layout: Layout, quarter_turns: int) -> None:
@@ -177,6 +185,7 @@ def unseen_layout(rng: np.random.Generator, half_size: float = 2.5) -> Layout:
 HARD_OBSTACLES = 40
 HARD_UNSEEN_OBSTACLES = 44
 HARD_TRAPS = 3
+HARD_WALL_SPACING = 0.05
 """The hard families: scattered obstacles besides the dividers (or corridors), and U-shaped
 dead ends whose mouth is wide enough to drive in and turn on the spot."""
 
@@ -206,6 +215,16 @@ def _walls_with_gaps(x: float, gaps: list[tuple[float, float]], half_size: float
     return Obstacle(pieces, kind="divider")
 
 
+def _divider_keep_out(
+    x: float, passage: float, half_size: float
+) -> list[tuple[float, float, float]]:
+    """Keep-out circles along a divider at ``x``, dense enough that shapes kept
+    ``HARD_WALL_SPACING`` from them never touch it, and around its passage at ``y =
+    passage`` and both of its mouths, so that clutter never closes the passage."""
+    wall = [(x, y, 0.1) for y in np.linspace(-half_size, half_size, 71)]
+    return wall + [(x, passage, 0.9), (x - 0.8, passage, 0.6), (x + 0.8, passage, 0.6)]
+
+
 def hard_layout(rng: np.random.Generator, half_size: float = 2.5) -> Layout:
     """Two dividers, each open only at one narrow passage, U-shaped traps and denser
     training shapes: most start/goal pairs are joined only through narrow passages."""
@@ -215,10 +234,9 @@ def hard_layout(rng: np.random.Generator, half_size: float = 2.5) -> Layout:
         x = side * half_size / 3 + rng.uniform(-0.3, 0.3)
         centre = rng.uniform(-half_size + 0.6, half_size - 0.6)
         layout.obstacles.append(_walls_with_gaps(x, [(centre, NARROW_GAP)], half_size))
-        keep_out += [(x, y, 0.05) for y in np.linspace(-half_size, half_size, 21)]
-        keep_out.append((x, centre, 0.9))
-    keep_out = _scatter(rng, layout, [trap], HARD_TRAPS, keep_out, spacing=0.3)
-    _scatter(rng, layout, TRAIN_SHAPES, HARD_OBSTACLES, keep_out, spacing=0.3)
+        keep_out += _divider_keep_out(x, centre, half_size)
+    keep_out = _scatter(rng, layout, [trap], HARD_TRAPS, keep_out, 0.3, HARD_WALL_SPACING)
+    _scatter(rng, layout, TRAIN_SHAPES, HARD_OBSTACLES, keep_out, 0.3, HARD_WALL_SPACING)
     _rotate_layout(layout, int(rng.integers(4)))
     return layout
 
@@ -236,10 +254,9 @@ def hard_unseen_layout(rng: np.random.Generator, half_size: float = 2.5) -> Layo
         divider.polygons += [box_polygon(x, centre + s * offset, length / 2, 0.04) for s in (-1, 1)]
         divider.kind = "corridor_divider"
         layout.obstacles.append(divider)
-        keep_out += [(x, y, 0.05) for y in np.linspace(-half_size, half_size, 21)]
-        keep_out.append((x, centre, length / 2 + 0.6))
-    keep_out = _scatter(rng, layout, [trap], HARD_TRAPS, keep_out, spacing=0.3)
-    _scatter(rng, layout, UNSEEN_SHAPES, HARD_UNSEEN_OBSTACLES, keep_out, spacing=0.28)
+        keep_out += _divider_keep_out(x, centre, half_size)
+    keep_out = _scatter(rng, layout, [trap], HARD_TRAPS, keep_out, 0.3, HARD_WALL_SPACING)
+    _scatter(rng, layout, UNSEEN_SHAPES, HARD_UNSEEN_OBSTACLES, keep_out, 0.28, HARD_WALL_SPACING)
     return layout
 
 
