@@ -12,6 +12,7 @@ import torch
 from omegaconf import OmegaConf
 
 from .config import TrainConfig
+from .errors import UserError
 from .sac import SAC
 
 CHECKPOINT = "checkpoint.pt"
@@ -46,7 +47,7 @@ def read_checkpoint(path: Path) -> dict[str, Any]:
     try:
         return torch.load(path, map_location="cpu", weights_only=False)
     except (pickle.UnpicklingError, RuntimeError, EOFError, ValueError) as err:
-        raise ValueError(f"{path} is not a valid mcb-maniskill checkpoint: {err}") from err
+        raise UserError(f"{path} is not a valid mcb-maniskill checkpoint: {err}") from err
 
 
 def load_policy(path: Path, device: torch.device | str = "cpu") -> tuple[SAC, TrainConfig]:
@@ -54,11 +55,17 @@ def load_policy(path: Path, device: torch.device | str = "cpu") -> tuple[SAC, Tr
     snapshot), on ``device`` of any type (a GPU run's policy loads onto the CPU and back;
     :meth:`SAC.load_state_dict` re-seeds the action noise then); raises a clear error for a
     missing or unreadable file."""
-    state = read_checkpoint(path)
+    return policy_from_state(read_checkpoint(path), path, device)
+
+
+def policy_from_state(
+    state: dict[str, Any], path: Path, device: torch.device | str = "cpu"
+) -> tuple[SAC, TrainConfig]:
+    """:func:`load_policy` of the contents ``state`` already read from the file ``path``."""
     try:
         cfg = stored_config(state)
         agent = make_agent(state["obs_dim"], cfg.num_beams, cfg, torch.device(device))
         agent.load_state_dict(state["agent"])
     except (KeyError, TypeError, RuntimeError, ValueError) as err:  # a file of other contents
-        raise ValueError(f"{path} is not a valid mcb-maniskill checkpoint: {err}") from err
+        raise UserError(f"{path} is not a valid mcb-maniskill checkpoint: {err}") from err
     return agent, cfg

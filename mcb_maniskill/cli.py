@@ -1,9 +1,10 @@
-"""Error reporting shared by the command-line scripts (train.py, eval.py, report.py).
+"""Error reporting shared by the command-line scripts (train.py, eval.py, report.py, export.py).
 
-Bad input (a config value, a missing checkpoint, a run directory that already holds a
-run) is reported as one line, ``error: <message>`` on stderr, with exit code 2.
-``HYDRA_FULL_ERROR=1`` shows the traceback instead; any other exception keeps its
-traceback.
+Bad input (a :class:`~mcb_maniskill.errors.UserError` from a config check, a checkpoint, a
+run or report directory; a missing file; a run directory that already holds a run) is
+reported as one line, ``error: <message>`` on stderr, with exit code 2.
+``HYDRA_FULL_ERROR=1`` shows the traceback instead; any other exception, a plain
+ValueError included, keeps its traceback.
 """
 
 from __future__ import annotations
@@ -18,11 +19,13 @@ from hydra.core.hydra_config import HydraConfig
 from hydra.errors import CompactHydraException
 from hydra.types import RunMode
 
+from .errors import UserError
+
 log = logging.getLogger(__name__)
 
-USER_ERRORS: tuple[type[Exception], ...] = (ValueError, FileNotFoundError, FileExistsError)
+USER_ERRORS: tuple[type[Exception], ...] = (UserError, FileNotFoundError, FileExistsError)
 """The exception types by which the library reports bad input (``ReportError`` of
-:mod:`mcb_maniskill.report` is a ``ValueError``)."""
+:mod:`mcb_maniskill.report` is a ``UserError``)."""
 
 EXIT_USER_ERROR = 2
 

@@ -9,6 +9,7 @@ from typing import Any
 import torch
 from omegaconf import DictConfig, OmegaConf
 
+from .errors import UserError
 from .sac import SACConfig
 from .vec_env import GPU_SIM_BACKENDS
 
@@ -35,7 +36,18 @@ def env_pair(env_id: str) -> str:
     for name, pair in ENV_PAIRS.items():
         if env_id in pair:
             return name
-    raise ValueError(f"unknown env id {env_id!r}; use one of {list(ENV_IDS)}")
+    raise UserError(f"unknown env id {env_id!r}; use one of {list(ENV_IDS)}")
+
+
+def check_same_pair(eval_env_id: str, train_env_id: str) -> None:
+    """Reject evaluating a policy trained on ``train_env_id`` on an env of another task pair."""
+    pair = env_pair(train_env_id)
+    if env_pair(eval_env_id) != pair:
+        raise UserError(
+            f"eval env {eval_env_id!r} is not of the task pair {list(ENV_PAIRS[pair])} of the "
+            f"training env {train_env_id!r}: a run never mixes task pairs"
+        )
+
 
 LENGTH_AND_LOGGING_FIELDS = frozenset(
     {
@@ -129,32 +141,28 @@ def resolve(cfg: TrainConfig) -> TrainConfig:
     """Fill K and tau from the method preset and reject bad input before any work starts."""
     if cfg.method == "custom":
         if cfg.collision_budget is None:
-            raise ValueError("method=custom needs an explicit collision_budget")
+            raise UserError("method=custom needs an explicit collision_budget")
     elif cfg.method in METHODS:
         budget, tau = METHODS[cfg.method]
         if cfg.collision_budget not in (None, budget) or cfg.pf_tau_deg not in (None, tau):
-            raise ValueError(
+            raise UserError(
                 f"method={cfg.method} fixes collision_budget={budget}, pf_tau_deg={tau}; "
                 "use method=custom to set them freely"
             )
         cfg.collision_budget, cfg.pf_tau_deg = budget, tau
     else:
-        raise ValueError(f"unknown method {cfg.method!r}; use one of {[*METHODS, 'custom']}")
+        raise UserError(f"unknown method {cfg.method!r}; use one of {[*METHODS, 'custom']}")
     if cfg.collision_budget < 1:
-        raise ValueError(f"collision_budget must be >= 1, got {cfg.collision_budget}")
+        raise UserError(f"collision_budget must be >= 1, got {cfg.collision_budget}")
     if cfg.pf_tau_deg is not None and not (cfg.pf_tau_deg >= 0 and math.isfinite(cfg.pf_tau_deg)):
-        raise ValueError(f"pf_tau_deg must be a finite angle >= 0 or null, got {cfg.pf_tau_deg}")
+        raise UserError(f"pf_tau_deg must be a finite angle >= 0 or null, got {cfg.pf_tau_deg}")
     pair = env_pair(cfg.env_id)
     if cfg.eval_env_ids is None:
         cfg.eval_env_ids = list(ENV_PAIRS[pair])
     for env_id in cfg.eval_env_ids:
-        if env_pair(env_id) != pair:
-            raise ValueError(
-                f"eval env {env_id!r} is not of env_id {cfg.env_id!r}'s task pair "
-                f"{list(ENV_PAIRS[pair])}: a run never mixes task pairs"
-            )
+        check_same_pair(env_id, cfg.env_id)
     if cfg.contact_model not in CONTACT_MODELS:
-        raise ValueError(
+        raise UserError(
             f"unknown contact_model {cfg.contact_model!r}; use one of {list(CONTACT_MODELS)}"
         )
     check_robot(cfg.robot)
@@ -170,35 +178,35 @@ def resolve(cfg: TrainConfig) -> TrainConfig:
     )
     for name in positive:
         if getattr(cfg, name) < 1:
-            raise ValueError(f"{name} must be >= 1, got {getattr(cfg, name)}")
+            raise UserError(f"{name} must be >= 1, got {getattr(cfg, name)}")
     for name in ("batch_size", "hidden_dim", "num_layers"):
         if getattr(cfg.sac, name) < 1:
-            raise ValueError(f"sac.{name} must be >= 1, got {getattr(cfg.sac, name)}")
+            raise UserError(f"sac.{name} must be >= 1, got {getattr(cfg.sac, name)}")
     if cfg.learning_starts < 0 or cfg.updates_per_epoch < 0:
-        raise ValueError("learning_starts and updates_per_epoch must be >= 0")
+        raise UserError("learning_starts and updates_per_epoch must be >= 0")
     if not cfg.eval_env_ids:
-        raise ValueError("eval_env_ids must name at least one env id")
+        raise UserError("eval_env_ids must name at least one env id")
     if cfg.total_steps % cfg.eval_every:
-        raise ValueError(
+        raise UserError(
             f"total_steps ({cfg.total_steps}) must be a multiple of eval_every "
             f"({cfg.eval_every}): a run ends with an evaluation and its checkpoint"
         )
     epoch = cfg.num_envs * cfg.steps_per_epoch
     if cfg.eval_every % epoch:
-        raise ValueError(
+        raise UserError(
             f"eval_every ({cfg.eval_every}) must be a multiple of "
             f"num_envs * steps_per_epoch ({epoch})"
         )
     if not 1 <= cfg.eval_layouts <= cfg.eval_episodes:
-        raise ValueError(
+        raise UserError(
             f"eval_layouts must be in [1, eval_episodes={cfg.eval_episodes}], "
             f"got {cfg.eval_layouts}"
         )
     if cfg.record_eval_episodes < 0 or cfg.record_train_episodes < 0:
-        raise ValueError("record_eval_episodes and record_train_episodes must be >= 0")
+        raise UserError("record_eval_episodes and record_train_episodes must be >= 0")
     check_device(cfg.device)
     if cfg.sim_backend in GPU_SIM_BACKENDS and not torch.cuda.is_available():
-        raise ValueError(f"sim_backend={cfg.sim_backend} needs CUDA, which is not available here")
+        raise UserError(f"sim_backend={cfg.sim_backend} needs CUDA, which is not available here")
     return cfg
 
 
@@ -207,7 +215,7 @@ def check_robot(robot: str) -> None:
     from tasks import MCBNavEnv  # the tasks import ManiSkill: only when a config is checked
 
     if robot not in MCBNavEnv.SUPPORTED_ROBOTS:
-        raise ValueError(f"unknown robot {robot!r}; use one of {MCBNavEnv.SUPPORTED_ROBOTS}")
+        raise UserError(f"unknown robot {robot!r}; use one of {MCBNavEnv.SUPPORTED_ROBOTS}")
 
 
 def check_device(device: str) -> None:
@@ -215,21 +223,22 @@ def check_device(device: str) -> None:
     try:
         kind = torch.device(device).type
     except RuntimeError as err:
-        raise ValueError(f"unknown device {device!r}: {err}") from err
+        raise UserError(f"unknown device {device!r}: {err}") from err
     if kind == "cuda" and not torch.cuda.is_available():
-        raise ValueError(f"device={device} needs CUDA, which is not available here; use device=cpu")
+        raise UserError(f"device={device} needs CUDA, which is not available here; use device=cpu")
 
 
 @dataclass
 class EvalConfig:
     """``scripts/eval.py``: strict evaluation of one checkpoint on one env id.
 
-    Writes ``metrics.json`` and the first ``record`` episodes as rerun ``.rrd`` files
-    into the Hydra run directory.
+    ``env_id`` null is the checkpoint's training env id; any env id must be of the
+    checkpoint's task pair. Writes ``metrics.json`` and the first ``record`` episodes as
+    rerun ``.rrd`` files into the Hydra run directory.
     """
 
     checkpoint: str = "???"
-    env_id: str = "MCBNav-v0"
+    env_id: str | None = None
     episodes: int = 50
     seed: int | None = None  # null: the first task seed of the run's own evaluations
     layout_seed: int | None = None  # null: the checkpoint's training layout seed
@@ -239,19 +248,27 @@ class EvalConfig:
 
 
 def check_eval(cfg: EvalConfig) -> EvalConfig:
-    """Reject bad evaluation input before any env is built."""
-    if cfg.env_id not in ENV_IDS:
-        raise ValueError(f"unknown env id {cfg.env_id!r}; use one of {list(ENV_IDS)}")
+    """Reject bad evaluation input before the checkpoint is read (:func:`eval_env_id` checks
+    the env id against the checkpoint's)."""
+    if cfg.env_id is not None:
+        env_pair(cfg.env_id)  # a known env id
     if cfg.episodes < 1:
-        raise ValueError(f"episodes must be >= 1, got {cfg.episodes}")
+        raise UserError(f"episodes must be >= 1, got {cfg.episodes}")
     if not 0 <= cfg.record <= cfg.episodes:
-        raise ValueError(f"record must be in [0, episodes={cfg.episodes}], got {cfg.record}")
+        raise UserError(f"record must be in [0, episodes={cfg.episodes}], got {cfg.record}")
     if cfg.eval_layouts is not None and not 1 <= cfg.eval_layouts <= cfg.episodes:
-        raise ValueError(
+        raise UserError(
             f"eval_layouts must be in [1, episodes={cfg.episodes}], got {cfg.eval_layouts}"
         )
     check_device(cfg.device)
     return cfg
+
+
+def eval_env_id(cfg: EvalConfig, train_cfg: TrainConfig) -> str:
+    """The env id that ``cfg`` evaluates the policy of the run ``train_cfg`` on."""
+    env_id = train_cfg.env_id if cfg.env_id is None else cfg.env_id
+    check_same_pair(env_id, train_cfg.env_id)
+    return env_id
 
 
 EXPORT_FORMATS = ("onnx", "pt2")
@@ -270,5 +287,5 @@ class ExportConfig:
 def check_export(cfg: ExportConfig) -> ExportConfig:
     """Reject an unknown export format before the checkpoint is read."""
     if cfg.format not in EXPORT_FORMATS:
-        raise ValueError(f"unknown format {cfg.format!r}; use one of {list(EXPORT_FORMATS)}")
+        raise UserError(f"unknown format {cfg.format!r}; use one of {list(EXPORT_FORMATS)}")
     return cfg

@@ -22,7 +22,7 @@ import torch
 from tasks import MAX_EPISODE_STEPS
 
 from .checkpoint import atomic_write, load_policy
-from .config import EvalConfig, check_eval
+from .config import EvalConfig, check_eval, eval_env_id
 from .episode_recording import SubEnvRecorder
 from .vec_env import make_single_env
 
@@ -133,35 +133,37 @@ def writable_dir(path: Path) -> Path:
 
 
 def evaluate_checkpoint(cfg: EvalConfig, out_dir: Path) -> dict[str, float]:
-    """Evaluate ``cfg.checkpoint`` with the strict protocol; writes ``metrics.json``
-    (and recordings under ``recordings/``) into ``out_dir`` and returns the metrics."""
+    """Evaluate ``cfg.checkpoint`` with the strict protocol on ``cfg.env_id`` (by default
+    the run's training env id); writes ``metrics.json`` (and recordings under
+    ``recordings/``) into ``out_dir`` and returns the metrics."""
     cfg = check_eval(cfg)
     out_dir = writable_dir(Path(out_dir))
     device = torch.device(cfg.device)
     agent, train_cfg = load_policy(Path(cfg.checkpoint), device)
+    env_id = eval_env_id(cfg, train_cfg)
     env_kwargs = train_cfg.env_kwargs()
     if cfg.layout_seed is not None:
         env_kwargs["layout_seed"] = cfg.layout_seed
     seed = train_cfg.eval_seed if cfg.seed is None else cfg.seed
     layouts = cfg.eval_layouts or min(train_cfg.eval_layouts, cfg.episodes)
-    evaluator = Evaluator([cfg.env_id], cfg.episodes, seed, layouts, **env_kwargs)
+    evaluator = Evaluator([env_id], cfg.episodes, seed, layouts, **env_kwargs)
     try:
         metrics = evaluator.evaluate(
             lambda o: agent.act(o, deterministic=True),
             device,
             out_dir / "recordings",
             cfg.record,
-        )[cfg.env_id]
+        )[env_id]
     finally:
         evaluator.close()
     result = dict(
         checkpoint=str(cfg.checkpoint),
-        env_id=cfg.env_id,
+        env_id=env_id,
         episodes=cfg.episodes,
         seed=seed,
         eval_layouts=layouts,
         **metrics.as_dict(),
     )
     atomic_write(out_dir / "metrics.json", lambda p: p.write_text(json.dumps(result, indent=2)))
-    log.info("%s on %s: %s", cfg.checkpoint, cfg.env_id, metrics)
+    log.info("%s on %s: %s", cfg.checkpoint, env_id, metrics)
     return result

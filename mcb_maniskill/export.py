@@ -26,8 +26,15 @@ from typing import Any
 import torch
 from torch import Tensor, nn
 
-from .checkpoint import load_policy, read_checkpoint
-from .config import ExportConfig, TrainConfig, check_export, flat_fields
+from .checkpoint import policy_from_state, read_checkpoint
+from .config import (
+    LENGTH_AND_LOGGING_FIELDS,
+    ExportConfig,
+    TrainConfig,
+    check_export,
+    flat_fields,
+)
+from .errors import UserError
 from .sac import SAC, Actor
 from .vec_env import make_single_env
 
@@ -60,8 +67,11 @@ class DeployedActor(nn.Module):
 
 
 def config_hash(cfg: TrainConfig) -> str:
-    """SHA-256 of a training config: its flat fields as sorted-key JSON."""
-    text = json.dumps(flat_fields(cfg), sort_keys=True, default=str)
+    """SHA-256 of what a training config learns from: its flat fields but
+    :data:`~mcb_maniskill.config.LENGTH_AND_LOGGING_FIELDS`, as sorted-key JSON (a resumed,
+    extended run keeps the hash)."""
+    fields = {k: v for k, v in flat_fields(cfg).items() if k not in LENGTH_AND_LOGGING_FIELDS}
+    text = json.dumps(fields, sort_keys=True, default=str)
     return hashlib.sha256(text.encode()).hexdigest()
 
 
@@ -140,7 +150,7 @@ def export_policy(
     meta = deployment_metadata(env, cfg, fmt, step)
     obs_dim = env.unwrapped.single_observation_space.shape[0]
     if agent.actor.net[0].in_features != obs_dim:
-        raise ValueError(
+        raise UserError(
             f"the policy takes {agent.actor.net[0].in_features} inputs, the env of its run "
             f"gives {obs_dim}"
         )
@@ -158,8 +168,10 @@ def export_checkpoint(cfg: ExportConfig) -> Path:
     """``scripts/export.py``: export the policy of ``cfg.checkpoint``; returns the
     metadata path."""
     cfg = check_export(cfg)
-    agent, train_cfg = load_policy(Path(cfg.checkpoint))
-    step = read_checkpoint(Path(cfg.checkpoint))["step"]
+    path = Path(cfg.checkpoint)
+    state = read_checkpoint(path)
+    agent, train_cfg = policy_from_state(state, path)
+    step = state["step"]
     env = make_single_env(train_cfg.env_id, **train_cfg.env_kwargs())
     try:
         return export_policy(agent, train_cfg, env, cfg.format, Path(cfg.out), step)

@@ -11,7 +11,11 @@ CONFIG_MODULE = "mcb_maniskill.conf"
 
 
 def register_schema() -> None:
-    """Make the typed schemas available to the config defaults lists."""
+    """Make the typed schemas available to the config defaults lists, and the resolver
+    ``${mcb.or_else:VALUE,FALLBACK}`` (VALUE, or FALLBACK where VALUE is null) to them."""
+    OmegaConf.register_new_resolver(
+        "mcb.or_else", lambda value, fallback: fallback if value is None else value, replace=True
+    )
     ConfigStore.instance().store(name="train_schema", node=TrainConfig)
     ConfigStore.instance().store(name="eval_schema", node=EvalConfig)
     ConfigStore.instance().store(name="export_schema", node=ExportConfig)

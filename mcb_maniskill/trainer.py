@@ -29,6 +29,7 @@ from tqdm import tqdm
 from .checkpoint import CHECKPOINT, atomic_write, make_agent, read_checkpoint, stored_config
 from .config import LENGTH_AND_LOGGING_FIELDS, TrainConfig, flat_fields, resolve
 from .episode_recording import SubEnvRecorder
+from .errors import UserError
 from .evaluation import Evaluator
 from .replay import ReplayBuffer
 from .transitions import TransitionBuilder
@@ -159,7 +160,7 @@ def _resume_state(cfg: TrainConfig, ckpt_path: Path) -> dict[str, Any] | None:
         raise FileNotFoundError(f"resume=true but no checkpoint at {ckpt_path}")
     state = read_checkpoint(ckpt_path)
     if cfg.total_steps < state["step"]:
-        raise ValueError(
+        raise UserError(
             f"total_steps={cfg.total_steps} is below the step of checkpoint {ckpt_path} "
             f"({state['step']}): a resumed run can only be extended"
         )
@@ -170,7 +171,7 @@ def _resume_state(cfg: TrainConfig, ckpt_path: Path) -> dict[str, Any] | None:
         if key not in LENGTH_AND_LOGGING_FIELDS and stored.get(key) != value
     ]
     if changed:
-        raise ValueError(
+        raise UserError(
             f"checkpoint {ckpt_path} is a run with other settings ({'; '.join(changed)}); a "
             f"resumed run may change only {sorted(LENGTH_AND_LOGGING_FIELDS)}: start a new run in "
             "another directory with hydra.run.dir=..."

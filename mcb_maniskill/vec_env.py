@@ -20,6 +20,8 @@ import gymnasium as gym
 import numpy as np
 import torch
 
+from .errors import UserError
+
 INFO_KEYS = (
     "success",
     "collision",
@@ -96,7 +98,7 @@ class VecEnv:
 
     def recordable_env(self) -> gym.Env:
         """The in-process env whose sub-env 0 recordings read (layout, goal)."""
-        raise ValueError(
+        raise UserError(
             f"{type(self).__name__} with {self.num_envs} worker processes cannot record "
             "training episodes; use num_envs=1 on the CPU or the GPU backend"
         )
@@ -290,4 +292,4 @@ def make_vec_env(
         return GpuVecEnv(env_id, num_envs, "physx_cuda", **env_kwargs)
     if sim_backend in ("physx_cpu", "cpu"):
         return CpuVecEnv(env_id, num_envs, "physx_cpu", **env_kwargs)
-    raise ValueError(f"unknown sim_backend {sim_backend!r}; use 'physx_cpu' or 'physx_cuda'")
+    raise UserError(f"unknown sim_backend {sim_backend!r}; use 'physx_cpu' or 'physx_cuda'")

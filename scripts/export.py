@@ -5,12 +5,14 @@
 `torch.export` program (`torch.export.load(FILE).module()`). Both take `obs` [B, obs_dim],
 the raw env observation, and return `action` [B, 2] in [-1, 1] and `cmd_vel` [B, 2]
 (m/s, rad/s). `FILE.json` beside it holds the observation layout, action bounds, robot,
-control rate and training-config hash (see README, "Deploying a policy").
+control rate and training-config hash (see README, "Deploying a policy"). Bad input is one
+line, `error: <message>`, with exit code 2.
 """
 
 import hydra
 from omegaconf import DictConfig
 
+from mcb_maniskill.cli import user_errors
 from mcb_maniskill.export import export_checkpoint
 from mcb_maniskill.hydra_app import register_schema, to_object
 
@@ -19,7 +21,9 @@ register_schema()
 
 @hydra.main(version_base="1.3", config_path="pkg://mcb_maniskill.conf", config_name="export")
 def main(cfg: DictConfig) -> None:
-    export_checkpoint(to_object(cfg))  # logs the paths it wrote
+    export_cfg = to_object(cfg)
+    with user_errors():
+        export_checkpoint(export_cfg)  # logs the paths it wrote
 
 
 if __name__ == "__main__":

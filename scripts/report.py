@@ -6,7 +6,7 @@ The runs below DIR (at any depth) are grouped into conditions (task pair, contac
 every other setting but method, K, tau, seed, run length and logging). One condition: its
 report is OUT/report.md; several: OUT/<condition>/report.md each. OUT also gets claims.md,
 claims.csv and index.md. Bad input is one line, ``error: <message>``, with exit code 2
-(``main`` itself raises :class:`~mcb_maniskill.report.ReportError`, a ValueError).
+(``main`` itself raises :class:`~mcb_maniskill.report.ReportError`, a UserError).
 """
 
 from __future__ import annotations

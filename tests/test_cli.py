@@ -1,13 +1,15 @@
 """The scripts report bad input as one line, ``error: <message>``, with exit code 2.
 
 One case per script runs as a subprocess (each fails before an env is built, but spends
-seconds importing torch and ManiSkill, so they start together); the other library errors
-go through the same :func:`mcb_maniskill.cli.user_errors` in-process.
+seconds importing torch and ManiSkill, so they start together), export.py in-process; the
+other library errors go through the same :func:`mcb_maniskill.cli.user_errors` in-process.
+Only bad input is shortened: any other exception keeps its traceback.
 """
 
 from __future__ import annotations
 
 import os
+import runpy
 import subprocess
 import sys
 from pathlib import Path
@@ -74,8 +76,28 @@ def test_train_errors_become_one_line(tmp_path, capsys, overrides, message):
     assert line.startswith("error: ") and message in line
 
 
+def test_export_errors_become_one_line(tmp_path, monkeypatch, capsys):
+    """scripts/export.py run in-process (Hydra and all) on a missing checkpoint."""
+    export_main = runpy.run_path(str(SCRIPTS / "export.py"))["main"]
+    monkeypatch.setenv("HYDRA_FULL_ERROR", "0")
+    argv = ["export.py", f"checkpoint={tmp_path / 'missing.pt'}", f"out={tmp_path / 'p.onnx'}"]
+    monkeypatch.setattr(sys, "argv", argv)
+    with pytest.raises(SystemExit) as exit_info:
+        export_main()
+    assert exit_info.value.code == 2
+    (line,) = capsys.readouterr().err.splitlines()
+    assert line.startswith("error: checkpoint not found")
+
+
+def test_other_value_errors_keep_their_traceback():
+    """A failure inside a run (here the base's check of a diverged policy's action) is no
+    bad input: it passes unchanged, traceback and all."""
+    with pytest.raises(ValueError, match="action contains NaN"), user_errors():
+        raise ValueError("action contains NaN or inf: tensor([nan, 0.])")
+
+
 def test_hydra_full_error_shows_the_traceback(results):
     proc = results["full_error"]
     assert proc.returncode == 1
     assert "Traceback" in proc.stderr
-    assert "ValueError: unknown method 'nope'" in proc.stderr
+    assert "UserError: unknown method 'nope'" in proc.stderr

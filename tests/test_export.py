@@ -6,6 +6,7 @@ from __future__ import annotations
 import json
 import subprocess
 import sys
+from dataclasses import replace
 from pathlib import Path
 
 import numpy as np
@@ -113,6 +114,14 @@ def test_metadata_describes_the_env(exported, env):
     }
     assert meta["training"]["config_sha256"] == config_hash(CFG) != config_hash(TrainConfig())
     assert meta["training"]["step"] == 7 and meta["format"] == "onnx"
+
+
+def test_config_hash_names_what_the_run_learns_from():
+    """A resumed, extended run keeps its hash; another seed or K does not."""
+    extended = replace(CFG, total_steps=2 * CFG.total_steps, resume=True, log_every=10)
+    assert config_hash(extended) == config_hash(CFG)
+    assert config_hash(replace(CFG, seed=1)) != config_hash(CFG)
+    assert config_hash(replace(CFG, collision_budget=3)) != config_hash(CFG)
 
 
 def test_export_from_a_checkpoint(agent, tmp_path):

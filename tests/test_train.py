@@ -24,8 +24,10 @@ from mcb_maniskill.config import (
     TrainConfig,
     check_eval,
     env_pair,
+    eval_env_id,
     resolve,
 )
+from mcb_maniskill.errors import UserError
 from mcb_maniskill.evaluation import Evaluator, evaluate_checkpoint
 from mcb_maniskill.hydra_app import CONFIG_MODULE, register_schema, to_object
 from mcb_maniskill.sac import SACConfig
@@ -170,6 +172,29 @@ def test_evaluation_defaults_to_the_task_pair_of_the_training_env(env_id):
     assert cfg.env_kwargs()["contact_model"] == "stall"  # the evaluation envs' too
 
 
+def test_eval_script_defaults_to_the_checkpoints_training_env():
+    hard = resolve(TrainConfig(env_id="MCBNavHard-v0"))
+    assert eval_env_id(EvalConfig(), hard) == "MCBNavHard-v0"
+    assert eval_env_id(EvalConfig(env_id="MCBNavHardUnseen-v0"), hard) == "MCBNavHardUnseen-v0"
+    with pytest.raises(UserError, match="'MCBNavUnseen-v0' is not of the task pair"):
+        eval_env_id(EvalConfig(env_id="MCBNavUnseen-v0"), hard)
+
+
+def test_default_run_dirs_name_the_whole_setting():
+    """A run of the same method and seed under another contact model or robot gets its own
+    default run dir; an evaluation without env_id goes under ``training_env``."""
+    register_schema()
+    with initialize_config_module(CONFIG_MODULE, version_base="1.3"):
+
+        def run_dir(name: str, *overrides: str) -> str:
+            return compose(name, list(overrides), return_hydra_config=True).hydra.run.dir
+
+        train_dir = run_dir("train", "contact_model=stall", "robot=go2", "method=mcb_k2")
+        eval_dir = run_dir("eval", "checkpoint=c.pt")
+    assert train_dir == "runs/MCBNav-v0/stall/go2/mcb_k2/seed0"
+    assert eval_dir.startswith("eval_runs/training_env/")
+
+
 def test_config_knows_the_tasks_contact_models():
     assert CONTACT_MODELS == MCBNavEnv.CONTACT_MODELS
 
@@ -225,10 +250,13 @@ def test_eval_script_uses_the_run_lidar_and_tasks(tmp_path):
     result = evaluate_checkpoint(
         EvalConfig(checkpoint=str(tmp_path / CHECKPOINT), episodes=3), tmp_path / "eval"
     )
-    assert result["seed"] == 5
+    assert result["seed"] == 5 and result["env_id"] == "MCBNav-v0"  # the run's own env
     assert {k: result[k] for k in ("sr", "av", "ael", "ans")} == {
         k: row[k] for k in ("sr", "av", "ael", "ans")
     }
+    other_pair = EvalConfig(checkpoint=str(tmp_path / CHECKPOINT), env_id="MCBNavHard-v0")
+    with pytest.raises(UserError, match="never mixes task pairs"):
+        evaluate_checkpoint(other_pair, tmp_path / "eval_hard")
     evaluator = Evaluator(["MCBNav-v0"], 1, 0, **cfg.env_kwargs())
     obs, _ = evaluator.envs["MCBNav-v0"][0].reset(seed=0)
     evaluator.close()

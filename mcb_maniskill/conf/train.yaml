@@ -7,7 +7,7 @@ defaults:
 
 hydra:
   run:
-    dir: runs/${env_id}/${method}/seed${seed}
+    dir: runs/${env_id}/${contact_model}/${robot}/${method}/seed${seed}
   sweep:
     dir: multirun/${now:%Y-%m-%d_%H-%M-%S}
     subdir: ${hydra.job.override_dirname}
