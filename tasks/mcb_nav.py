@@ -97,8 +97,9 @@ class MCBNavEnv(BaseEnv):
     - layouts (arena 7 m x 7 m, obstacle family of the env id) are generated per
       parallel env from ``(layout_seed, layout_offset + env index)`` and persist across
       resets: the same seed gives the same layout, different envs different layouts;
-      for a base larger than rect_base (Scout Mini, Go2) the whole layout is zoomed by
-      ``layout_scale`` (:func:`tasks.scenes.layout_scale`), 1 for turtlebot2 and rect_base;
+      for a base larger than the family's design base (rect_base for the training and
+      unseen families, turtlebot2 for the hard ones) the whole layout is zoomed by
+      ``layout_scale`` (:func:`tasks.scenes.layout_scale`), 1 for turtlebot2 everywhere;
     - on every global reset: a start position and goal on the collision-free reachable
       region, at least ``MIN_START_GOAL_DISTANCE`` apart, and a uniform start heading.
 
@@ -192,7 +193,7 @@ class MCBNavEnv(BaseEnv):
         self.layout_offset = int(layout_offset)
         self.contact_model = contact_model
         footprint = REGISTERED_AGENTS[robot_uids].agent_cls.footprint
-        self.layout_scale = layout_scale(footprint.bounding_radius)  # 1 up to rect_base
+        self.layout_scale = layout_scale(footprint.bounding_radius, self.LAYOUT_FAMILY)
         super().__init__(*args, robot_uids=robot_uids, **kwargs)
 
     @property

@@ -7,8 +7,9 @@ convex blobs and L-shapes. The unseen family uses other shapes (U-shapes, triang
 concave blobs, thin walls, small posts), is denser, and its narrow passage is a short
 corridor between two parallel walls.
 
-The families are drawn for bases up to rect_base's size; :func:`make_layout` zooms them
-for larger ones (:func:`layout_scale`).
+Each family is drawn for bases up to a design radius (:data:`DESIGN_RADII`): rect_base's
+for the training and unseen families, TurtleBot2's for the hard ones; :func:`make_layout`
+zooms a family for larger bases (:func:`layout_scale`).
 """
 
 from __future__ import annotations
@@ -267,21 +268,28 @@ FAMILIES: dict[str, Callable[[np.random.Generator, float], Layout]] = {
     "hard_unseen": hard_unseen_layout,
 }
 
-DESIGN_RADIUS = 0.25
-"""Bounding radius in metres of the largest base the layouts are drawn for: rect_base's
-0.40 m x 0.30 m box (the TurtleBot2 disk's is 0.18 m)."""
+DESIGN_RADII: dict[str, float] = {"train": 0.25, "unseen": 0.25, "hard": 0.18, "hard_unseen": 0.18}
+"""Per family, the bounding radius in metres of the largest base it is drawn for. The
+training and unseen families: rect_base's 0.40 m x 0.30 m box (0.25 m). The hard families:
+the TurtleBot2 disk (0.18 m), since their dividers open only at 0.5 m passages, which a
+bounding disk of 0.25 m plus the 1 cm of spawn-region connectivity does not pass (its
+spawns would fall in one strip)."""
 
 
-def layout_scale(bounding_radius: float) -> float:
-    """The zoom of the layouts for a base of ``bounding_radius``.
+def layout_scale(bounding_radius: float, family: str) -> float:
+    """The zoom of ``family``'s layouts for a base of ``bounding_radius``.
 
-    Exactly 1 up to :data:`DESIGN_RADIUS`, so turtlebot2 and rect_base get today's layouts
-    bit for bit; above it ``bounding_radius / DESIGN_RADIUS``, so a larger base (Scout
-    Mini 1.69, Go2 1.53) stands to its arena, obstacles, gaps and passages as rect_base
-    does to the unscaled ones, and each narrow passage stays wider than the base. Paths
-    grow by the same factor, against a horizon that does not.
+    Exactly 1 up to the family's :data:`DESIGN_RADII` entry, so turtlebot2 gets every
+    family's layouts bit for bit and rect_base those of the training and unseen families;
+    above it ``bounding_radius / DESIGN_RADII[family]``, so a larger base stands to its
+    arena, obstacles, gaps and passages as the design base does to the unscaled ones, and
+    each narrow passage stays wider than the base (training and unseen: Scout Mini 1.69,
+    Go2 1.53; hard: rect_base 1.39, Scout Mini 2.34, Go2 2.13). Paths grow by the same
+    factor, against a horizon that does not.
     """
-    return max(1.0, bounding_radius / DESIGN_RADIUS)
+    if family not in DESIGN_RADII:
+        raise ValueError(f"unknown layout family {family!r}; use one of {list(DESIGN_RADII)}")
+    return max(1.0, bounding_radius / DESIGN_RADII[family])
 
 
 def make_layout(

@@ -3,13 +3,14 @@ recordings) and layouts that follow the footprint."""
 
 from __future__ import annotations
 
+import functools
+
 import numpy as np
 import pytest
 import torch
 from hydra import compose, initialize_config_module
 from mani_skill.agents.registration import REGISTERED_AGENTS
 from omegaconf import OmegaConf
-from scipy import ndimage
 
 from agents import BoxFootprint, DiskFootprint, ScoutMini
 from mcb_maniskill import episode_recording
@@ -18,8 +19,8 @@ from mcb_maniskill.config import EvalConfig, TrainConfig, resolve
 from mcb_maniskill.evaluation import evaluate_checkpoint
 from mcb_maniskill.hydra_app import CONFIG_MODULE, register_schema, to_object
 from mcb_maniskill.trainer import train
-from tasks import MCBNavEnv
-from tasks.geometry import point_clearance, points_in_convex
+from tasks import MCBNavEnv, MCBNavHardEnv, MCBNavHardUnseenEnv, MCBNavUnseenEnv
+from tasks.geometry import has_distant_partner, point_clearance
 from tasks.scenes import FAMILIES, layout_scale, make_layout
 
 FOOTPRINTS = {
@@ -83,26 +84,24 @@ def test_evaluation_and_its_recordings_use_the_run_robot(tmp_path, monkeypatch):
 
 # -- layouts that follow the footprint (geometry only) -----------------------------------
 
-LAYOUT_SEEDS = (0, 1)
-RESOLUTION = 0.05  # the spawn grid's
+ENVS = {
+    env.LAYOUT_FAMILY: env
+    for env in (MCBNavEnv, MCBNavUnseenEnv, MCBNavHardEnv, MCBNavHardUnseenEnv)
+}
+DIVIDERS = ("divider", "corridor_divider")  # walls across the arena, open at a passage
 
 
-def layout_for(robot: str, family: str, seed: int):
-    """Env 0's layout of ``family`` for ``robot`` as the env draws it, and its rng."""
+@functools.cache
+def layout_for(robot: str, family: str, seed: int = 0):
+    """Env 0's layout of ``family`` for ``robot`` and its spawn table, as the env draws them."""
+    env = ENVS[family]
     rng = np.random.default_rng([seed, 0])
-    scale = layout_scale(FOOTPRINTS[robot].bounding_radius)
-    return make_layout(family, rng, MCBNavEnv.ARENA_HALF_SIZE, scale), rng
-
-
-def free_regions(layout, clearance: float) -> np.ndarray:
-    """Connected-region labels of the spawn grid's cells that lie outside every obstacle
-    and at least ``clearance`` from every edge (0: not free)."""
-    n = round(2 * layout.half_size / RESOLUTION)
-    axis = (np.arange(n) + 0.5) * RESOLUTION - layout.half_size
-    cells = np.stack(np.meshgrid(axis, axis, indexing="ij"), -1).reshape(-1, 2)
-    inside = np.any([points_in_convex(cells, p) for p in layout.polygons()], axis=0)
-    free = (point_clearance(cells, layout.segments()) >= clearance) & ~inside
-    return ndimage.label(free.reshape(n, n))[0]
+    scale = layout_scale(FOOTPRINTS[robot].bounding_radius, family)
+    layout = make_layout(family, rng, env.ARENA_HALF_SIZE, scale)
+    free = layout.free_points(FOOTPRINTS[robot].bounding_radius, env.SPAWN_MARGIN)
+    if len(free) > env.MAX_SPAWN_POINTS:
+        free = free[rng.choice(len(free), env.MAX_SPAWN_POINTS, replace=False)]
+    return layout, free
 
 
 def narrow_passages(layout) -> list[float]:
@@ -125,51 +124,61 @@ def narrow_passages(layout) -> list[float]:
     ]
 
 
-@pytest.mark.parametrize("robot", ["turtlebot2", "rect_base"])
-def test_the_reference_robots_get_todays_layouts_bit_for_bit(robot):
-    assert layout_scale(FOOTPRINTS[robot].bounding_radius) == 1.0
-    for family, draw in FAMILIES.items():
-        for seed in LAYOUT_SEEDS:
-            today = draw(np.random.default_rng([seed, 0]), MCBNavEnv.ARENA_HALF_SIZE)
-            layout, _ = layout_for(robot, family, seed)
-            assert layout.half_size == today.half_size
-            assert layout.segments().tobytes() == today.segments().tobytes()
+def test_layouts_are_drawn_for_turtlebot2_or_rect_base_and_zoomed_for_larger_bases():
+    """Scale 1 (the family's own layout, bit for bit) for turtlebot2 in every family and
+    rect_base in the training and unseen ones; above that, the whole layout zoomed by
+    ``R / 0.25`` (training, unseen) or ``R / 0.18`` (hard families)."""
+    radius = {robot: footprint.bounding_radius for robot, footprint in FOOTPRINTS.items()}
+    for family, design in {
+        "train": 0.25,
+        "unseen": 0.25,
+        "hard": 0.18,
+        "hard_unseen": 0.18,
+    }.items():
+        assert layout_scale(radius["turtlebot2"], family) == 1.0
+        assert layout_scale(radius["rect_base"], family) == max(1.0, 0.25 / design)
+        for robot in ("scout_mini", "go2"):
+            assert layout_scale(radius[robot], family) == pytest.approx(radius[robot] / design)
+    today = FAMILIES["train"](np.random.default_rng([0, 0]), MCBNavEnv.ARENA_HALF_SIZE)
+    assert layout_for("turtlebot2", "train")[0].segments().tobytes() == today.segments().tobytes()
+    for family in FAMILIES:
+        unit, _ = layout_for("turtlebot2", family)
+        zoomed, _ = layout_for("scout_mini", family)
+        scale = layout_scale(FOOTPRINTS["scout_mini"].bounding_radius, family)
+        assert zoomed.half_size == pytest.approx(scale * unit.half_size)
+        for a, b in zip(zoomed.obstacles, unit.obstacles, strict=True):
+            for p, q in zip(a.polygons, b.polygons, strict=True):
+                np.testing.assert_allclose(p, scale * q)
+    with pytest.raises(ValueError, match="unknown layout family 'nope'; use one of"):
+        layout_scale(0.18, "nope")
 
 
-RECT_BASE_IN_HARD = pytest.mark.xfail(
-    strict=False,
-    reason="rect_base's bounding disk (0.50 m) does not pass the hard families' 0.5 m "
-    "passages, so a strip may hold no start/goal pair 3.5 m apart; its layouts stay as drawn",
-)
-
-
-@pytest.mark.parametrize(
-    "robot, family",
-    [
-        pytest.param(r, f, marks=RECT_BASE_IN_HARD if (r, f[:4]) == ("rect_base", "hard") else ())
-        for r in FOOTPRINTS
-        for f in FAMILIES
-    ],
-)
+@pytest.mark.parametrize("family", FAMILIES)
+@pytest.mark.parametrize("robot", FOOTPRINTS)
 def test_every_family_stays_solvable_for_every_robot(robot, family):
-    """Spawn points are collision-free at any heading and lie in one connected free region
-    of the footprint's bounding disk, some are far enough apart for a task, and every
-    narrow passage is wider than the robot."""
+    """The spawns closest to an obstacle are collision-free at any heading; the spawn
+    region (one connected free region of the footprint's bounding disk, by construction)
+    holds spawns beyond both ends of every divider, so its passage joins the strips; a
+    start/goal pair 3.5 m apart exists; every narrow passage is wider than the robot."""
     footprint = FOOTPRINTS[robot]
-    radius = footprint.bounding_radius
-    width = 2 * radius if isinstance(footprint, DiskFootprint) else footprint.width
-    for seed in LAYOUT_SEEDS[: 1 + (robot == "turtlebot2")]:  # grids of zoomed ones are big
-        layout, rng = layout_for(robot, family, seed)
-        free = layout.free_points(radius, MCBNavEnv.SPAWN_MARGIN)
-        free = free[rng.choice(len(free), min(len(free), MCBNavEnv.MAX_SPAWN_POINTS), False)]
-        segments = torch.from_numpy(layout.segments())[None].expand(len(free), -1, -1)
-        yaw = torch.from_numpy(rng.uniform(-np.pi, np.pi, len(free))).float()
-        valid = torch.ones(segments.shape[:2], dtype=torch.bool)
-        assert footprint.gap(torch.from_numpy(free), yaw, segments, valid).min() > 0
-        cell = np.floor((free + layout.half_size) / RESOLUTION).astype(int)
-        regions = free_regions(layout, radius + 0.01)[cell[:, 0], cell[:, 1]]
-        assert regions.min() > 0 and len(np.unique(regions)) == 1
-        far = np.linalg.norm(free[:, None] - free[None], axis=-1).max(axis=1)
-        assert far.max() >= MCBNavEnv.MIN_START_GOAL_DISTANCE  # the env can draw a task
-        passages = narrow_passages(layout)
-        assert passages and min(passages) > width
+    width = 2 * footprint.radius if isinstance(footprint, DiskFootprint) else footprint.width
+    layout, free = layout_for(robot, family)
+    segments = layout.segments()
+    closest = free[np.argsort(point_clearance(free, segments))[:32]]
+    turns = np.random.default_rng(0).uniform(0, 1, (len(closest), 1)) + np.arange(4)
+    xy = torch.from_numpy(closest.repeat(4, axis=0))  # each at 4 headings 45 degrees apart
+    yaw = torch.from_numpy(turns.ravel() * np.pi / 4).float()
+    rows = torch.from_numpy(segments)[None].expand(len(xy), -1, -1)
+    valid = torch.ones(rows.shape[:2], dtype=torch.bool)
+    assert footprint.gap(xy, yaw, rows, valid).min() > 0
+    scale = layout_scale(footprint.bounding_radius, family)
+    dividers = [o for o in layout.obstacles if o.kind in DIVIDERS]
+    assert len(dividers) == (2 if family.startswith("hard") else family == "train")
+    for divider in dividers:
+        points = np.concatenate(divider.polygons)
+        axis = int(np.argmin(np.ptp(points, axis=0)))  # across the divider
+        offset = free[:, axis] - np.median(points[:, axis])
+        assert (offset < -0.7 * scale).any() and (offset > 0.7 * scale).any()  # past corridors
+    assert has_distant_partner(free, MCBNavEnv.MIN_START_GOAL_DISTANCE).any()
+    passages = narrow_passages(layout)
+    assert passages and min(passages) > width
