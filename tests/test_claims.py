@@ -2,6 +2,7 @@
 
 from __future__ import annotations
 
+import csv
 import math
 
 import numpy as np
@@ -9,7 +10,13 @@ import pytest
 from test_report import make_run
 
 from mcb_maniskill import report
-from mcb_maniskill.report.claims import INCONCLUSIVE, NOT_REPRODUCED, REPRODUCED, verdict
+from mcb_maniskill.report.claims import (
+    INCONCLUSIVE,
+    MIN_SEEDS_FOR_VERDICT,
+    NOT_REPRODUCED,
+    REPRODUCED,
+    verdict,
+)
 from mcb_maniskill.report.stats import Interval
 
 
@@ -25,6 +32,7 @@ def rows_of(runs: list[report.Run]) -> dict[str, report.ClaimRow]:
 K2_50 = (
     "MCB-K2 reaches 50% SR in fewer steps than SCR, training family (reduction of mean steps, %)"
 )
+K2_80 = K2_50.replace("50%", "80%")
 K2_FINAL = "MCB-K2 ends with a higher SR than SCR, training family (final SR, pp)"
 
 
@@ -46,7 +54,18 @@ def scr(seeds: int = 6) -> list[report.Run]:
     ],
 )
 def test_decision_rule(effect, claimed, expected):
-    assert verdict(effect, claimed) == expected
+    assert verdict(effect, claimed, seeds=10) == expected
+
+
+@pytest.mark.parametrize(
+    "effect, claimed",
+    [(Interval(0.5, 0.4, 0.6), 0.367), (Interval(0.0, 0.0, 0.0), 0.0)],
+)
+def test_few_seeds_or_a_censored_run_give_no_verdict(effect, claimed):
+    decided = verdict(effect, claimed, seeds=MIN_SEEDS_FOR_VERDICT)
+    assert decided in (REPRODUCED, NOT_REPRODUCED)
+    assert verdict(effect, claimed, seeds=MIN_SEEDS_FOR_VERDICT - 1) == INCONCLUSIVE
+    assert verdict(effect, claimed, seeds=10, censored=1) == INCONCLUSIVE
 
 
 def test_clearly_reproduced_claims():
@@ -80,13 +99,14 @@ def test_clearly_reproduced_claims():
 
 def test_clearly_not_reproduced_claims():
     runs = scr() + [make_run("mcb_k2", s, ramp(3 + s % 2, 0.8), budget=2) for s in range(6)]
-    runs.append(make_run("custom", 0, ramp(1, 0.9), budget=50, tau=3.0, stored_ratio=0.03))
-    runs.append(make_run("custom", 1, ramp(1, 0.9), budget=50, tau=3.0, stored_ratio=0.02))
+    for seed, ratio in enumerate((0.03, 0.02, 0.025)):
+        runs.append(make_run("custom", seed, ramp(1, 0.9), budget=50, tau=3.0, stored_ratio=ratio))
     rows = rows_of(runs)
-    assert (rows[K2_50].ours, rows[K2_50].verdict) == (0.0, NOT_REPRODUCED)
+    assert (rows[K2_50].ours, rows[K2_50].censored, rows[K2_50].verdict) == (0.0, 0, NOT_REPRODUCED)
     assert (rows[K2_FINAL].ours, rows[K2_FINAL].verdict) == (0.0, NOT_REPRODUCED)
     stored = rows["MCB-K50-PF3 stores under 1 % collision transitions (stored collision ratio, %)"]
     assert stored.ours == pytest.approx(2.5) and stored.verdict == NOT_REPRODUCED
+    assert stored.seeds == 3
 
 
 def test_inconclusive_claim():
@@ -102,3 +122,55 @@ def test_claims_without_their_runs_are_left_out():
     assert len(rows) == 3 + 1  # three thresholds and the final SR, in the training family only
     assert all(r.claim.startswith("MCB-K2 ") for r in rows.values())
     assert rows_of(scr(3)) == {}
+
+
+def test_claims_with_censored_runs_are_inconclusive(tmp_path):
+    """Neither method reaches 80 % (every seed censored at the same step: interval [0, 0]), or
+    SCR only never does (the reduction is a lower bound): no verdict either way."""
+    runs = scr() + [make_run("mcb_k2", s, ramp(3 + s % 2, 0.8), budget=2) for s in range(6)]
+    row = rows_of(runs)[K2_50]
+    assert (row.censored, row.verdict) == (0, NOT_REPRODUCED)  # measured: no effect
+    capped = [make_run("scr", s, ramp(3 + s % 2, 0.6)) for s in range(6)]
+    both = capped + [make_run("mcb_k2", s, ramp(3 + s % 2, 0.6), budget=2) for s in range(6)]
+    row = rows_of(both)[K2_80]
+    assert (row.ours, row.ci_low, row.ci_high) == (0.0, 0.0, 0.0)
+    assert (row.censored, row.verdict) == (12, INCONCLUSIVE)
+    one_side = capped + [make_run("mcb_k2", s, ramp(s % 2, 1.0), budget=2) for s in range(6)]
+    row = rows_of(one_side)[K2_80]
+    assert row.ci_low > 0 and (row.censored, row.verdict) == (6, INCONCLUSIVE)
+    report.write_claims(report.evaluate_claims(report.group_conditions(one_side)), tmp_path)
+    with (tmp_path / "claims.csv").open(newline="") as f:
+        censored = {r["claim"]: r["censored"] for r in csv.DictReader(f)}
+    assert censored[K2_80] == "6" and censored[K2_50] == "0"
+    assert "| censored |" in (tmp_path / "claims.md").read_text()
+
+
+def test_fewer_than_three_seeds_per_method_give_no_verdict(tmp_path):
+    def runs(seeds: int) -> list[report.Run]:
+        mcb = [make_run("mcb_k2", s, ramp(s % 2, 1.0), budget=2) for s in range(seeds)]
+        return scr(seeds) + mcb
+
+    assert rows_of(runs(MIN_SEEDS_FOR_VERDICT))[K2_FINAL].verdict == REPRODUCED
+    two = rows_of(runs(2))
+    assert two[K2_FINAL].ci_low > 0  # a clear interval, but of two seeds
+    assert {r.verdict for r in two.values()} == {INCONCLUSIVE}
+    assert {r.seeds for r in two.values()} == {2}
+    report.write_claims(list(two.values()), tmp_path)
+    text = (tmp_path / "claims.md").read_text()
+    assert f"fewer than {MIN_SEEDS_FOR_VERDICT} seeds" in text and "undercovers" in text
+
+
+def test_claims_read_the_runs_compared_at_their_common_horizon():
+    """SCR runs 10 evaluations, MCB-K2 6 (H = 6000), MCB-K50 3: each claim reads its own runs
+    at the shortest of them, so the short K = 50 runs leave the MCB-K2 claims alone."""
+    scr_runs = [make_run("scr", s, ramp(2 + s, 1.0)) for s in range(3)]  # 80 % at 6000, 7000, 8000
+    mcb = [make_run("mcb_k2", s, ramp(0, 1.0)[:6], budget=2) for s in range(3)]
+    k50 = [make_run("custom", s, ramp(0, 0.4)[:3], budget=50) for s in range(3)]
+    rows = rows_of(scr_runs + mcb + k50)
+    final = rows[K2_FINAL]  # SCR's SR at step 6000: 0.8, 0.6, 0.4, not its final 1.0
+    assert final.ours == pytest.approx(100 * (1.0 - 0.6))
+    steps = rows[K2_80]  # SCR crossing at 7000 and 8000 counts as censored at 6000 + 1000
+    assert steps.ours == pytest.approx(100 * (1 - 4000 / np.mean([6000, 7000, 7000])))
+    assert (steps.censored, steps.verdict) == (2, INCONCLUSIVE)
+    k50_row = rows["MCB-K50 ends with a lower SR than SCR, training family (SCR minus it, pp)"]
+    assert k50_row.ours == pytest.approx(100 * (0.2 / 3 - 0.4))  # SCR at H = 3000: 0.2, 0, 0

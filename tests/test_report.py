@@ -154,12 +154,21 @@ def test_method_labels(caplog):
 
 
 def test_unfinished_run_is_skipped_with_a_warning(tmp_path, caplog):
-    write_run(tmp_path / "done", "scr", 0, 1, None, (0.1, 0.2, 0.3, 0.4, 0.5))
-    write_run(tmp_path / "running", "scr", 1, 1, None, (0.1, 0.2, 0.3, 0.4, 0.5), total_steps=8000)
+    """Still running: fewer evaluations than total_steps / eval_every (and no replay_stats.json
+    yet), or its last evaluation written for one env but not the other."""
+    curve = (0.1, 0.2, 0.3, 0.4, 0.5)
+    write_run(tmp_path / "done", "scr", 0, 1, None, curve)
+    write_run(tmp_path / "running", "scr", 1, 1, None, curve, total_steps=8000, replay=False)
+    write_run(tmp_path / "evaluating", "scr", 2, 1, None, curve)
+    eval_csv = tmp_path / "evaluating" / "eval.csv"
+    eval_csv.write_text("".join(eval_csv.read_text().splitlines(keepends=True)[:-1]))
     with caplog.at_level(logging.WARNING):
         runs = report.load_runs(tmp_path)
     assert [r.seed for r in runs] == [0]
-    assert "unfinished: last evaluation at step 5000 of 8000" in caplog.text
+    running = f"skipping {tmp_path / 'running'}: unfinished run: last evaluation at step 5000 of"
+    assert f"{running} 8000" in caplog.text
+    assert "unfinished run: last evaluation at step 4000 of 5000" in caplog.text
+    assert "no replay_stats.json" not in caplog.text
 
 
 def test_unreadable_files_skip_their_run_with_a_warning(tmp_path, caplog):

@@ -7,10 +7,11 @@ from pathlib import Path
 
 import pytest
 from omegaconf import OmegaConf
-from test_report import STEPS, TRAIN, write_run
+from test_report import ROOT, STEPS, TRAIN, write_run
 
 from mcb_maniskill import report
 from mcb_maniskill.config import TrainConfig
+from mcb_maniskill.report.claims import MIN_SEEDS_FOR_VERDICT
 
 CURVE = (0.1, 0.3, 0.5, 0.7, 0.9)
 HARD = "MCBNavHard-v0"
@@ -143,7 +144,7 @@ def test_committed_run_summary_loads_from_its_three_files(tmp_path):
 
 def test_report_of_several_conditions(tmp_path):
     sweep, out = tmp_path / "runs", tmp_path / "out"
-    for seed in (0, 1):  # SCR once (slide); MCB-K2 under stall with the same curve
+    for seed in (0, 1, 2):  # SCR once (slide); MCB-K2 under stall with the same curve
         write_run(sweep / "scr" / f"s{seed}", "scr", seed, 1, None, CURVE, unseen=False)
         write_run(
             sweep / "stall" / f"s{seed}",
@@ -163,7 +164,9 @@ def test_report_of_several_conditions(tmp_path):
         assert (out / name / "report.md").is_file()
         assert (out / name / "steps_intervals.csv").is_file()
     stall_report = (out / f"{TRAIN}_stall" / "report.md").read_text()
-    assert "2 K = 1 runs come from another contact model" in stall_report
+    assert "3 K = 1 runs come from another contact model" in stall_report
+    assert "measured under their own contact model (slide)" in stall_report
+    assert "own contact model" not in (out / f"{TRAIN}_slide" / "report.md").read_text()
     with (out / "claims.csv").open(newline="") as f:
         reader = csv.DictReader(f)
         rows = list(reader)
@@ -174,8 +177,25 @@ def test_report_of_several_conditions(tmp_path):
         "ours",
         "ci_low",
         "ci_high",
+        "seeds",
+        "censored",
         "verdict",
     ]
     assert rows and {r["condition"] for r in rows} == {f"{TRAIN}_stall"}  # slide: SCR only
+    assert {(r["seeds"], r["censored"]) for r in rows} == {("3", "0")}
     assert {r["verdict"] for r in rows} == {"not reproduced"}  # the same curves: no effect
     assert "## Decision rule" in (out / "claims.md").read_text()
+
+
+def test_committed_run_summaries_share_scr_into_the_stall_condition():
+    """docs/results/runs: SCR from before contact_model existed (slide), MCB-K2 under stall."""
+    conditions = names(report.load_conditions(ROOT / "docs" / "results" / "runs"))
+    stall = conditions[f"{TRAIN}_stall"]
+    assert stall.shared and {r.method for r in stall.shared} == {"SCR"}
+    assert {dict(r.setting)["contact_model"] for r in stall.shared} == {'"slide"'}
+    assert {r.method for r in stall.runs} >= {"SCR", "MCB-K2"}
+    rows = [
+        r for r in report.evaluate_claims(list(conditions.values())) if r.condition == stall.name
+    ]
+    assert rows
+    assert all(r.verdict == "inconclusive" for r in rows if r.seeds < MIN_SEEDS_FOR_VERDICT)

@@ -77,10 +77,22 @@ def test_never_reaching_a_threshold_is_censored_at_length_plus_interval():
 def test_early_auc_is_the_mean_sr_over_the_first_40_percent_of_the_shortest_run():
     long = make_run("scr", 0, SCR_SR)  # 10 evaluations: 1000 .. 10000
     short = make_run("scr", 1, SCR_SR[:5])  # 5 evaluations: 1000 .. 5000
-    assert stats.Samples.of([long], TRAIN).window_end == 4000
+    assert stats.Samples.of([long], TRAIN).horizon == 10000  # early window: (0, 4000]
     assert stats.Samples.of([long], TRAIN).values["SCR", "early_auc"] == pytest.approx(
         [np.mean(SCR_SR[:4])]
     )
     both = stats.Samples.of([long, short], TRAIN)
-    assert both.window_end == 2000  # 40 % of the shortest run, for every run
+    assert both.horizon == 5000  # early window (0, 2000]: 40 % of the shortest, for every run
     assert both.values["SCR", "early_auc"] == pytest.approx([0.15, 0.15])
+
+
+def test_runs_are_read_at_the_common_horizon_of_the_shortest():
+    long = make_run("scr", 0, (0.0, 0.2, 0.4, 0.6, 0.6, 0.9, 0.9, 0.9))  # 80 % at 6000
+    short = make_run("scr", 1, (0.0, 0.2, 0.9, 0.5))  # 80 % at 3000, ends at 4000
+    alone = stats.Samples.of([long], TRAIN)
+    assert alone.horizon == 8000 and alone.values["SCR", "steps_80"].tolist() == [6000.0]
+    both = stats.Samples.of([long, short], TRAIN)
+    assert both.horizon == 4000
+    assert both.values["SCR", "steps_80"].tolist() == [5000.0, 3000.0]  # long: censored at H
+    assert both.censored["SCR", "steps_80"] == 1
+    assert both.values["SCR", "final_sr"].tolist() == [0.6, 0.5]  # SR at step 4000

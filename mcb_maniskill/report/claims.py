@@ -6,16 +6,23 @@ bound only). Our 95 % bootstrap interval ``[lo, hi]`` of the effect (:mod:`.stat
 
 - ``reproduced``: ``lo > 0`` and ``hi >= p``;
 - ``not reproduced``: ``hi < p`` or ``hi <= 0``;
-- ``inconclusive``: otherwise, and wherever there is no interval.
+- ``inconclusive``: otherwise, wherever there is no interval, wherever a method compared has
+  fewer than :data:`MIN_SEEDS_FOR_VERDICT` seeds (the percentile interval of so few seeds
+  covers far less than 95 %), and wherever a run compared is censored (it had not reached the
+  threshold by the horizon, so its steps are a bound only: if neither method reaches it,
+  every seed has the same value and the interval is [0, 0] though nothing was measured).
 
-A claim whose runs a condition lacks gives no row for it.
+Each claim reads the runs it compares at their common horizon H, the last evaluation step of
+the shortest of them (:func:`.stats.common_horizon`), so that runs of different lengths in one
+condition are compared over the same training steps. A claim whose runs a condition lacks
+gives no row for it.
 """
 
 from __future__ import annotations
 
 import math
-from collections.abc import Callable, Iterator, Sequence
-from dataclasses import dataclass
+from collections.abc import Callable, Collection, Iterator, Sequence
+from dataclasses import dataclass, fields
 from pathlib import Path
 
 import numpy as np
@@ -35,6 +42,8 @@ from .stats import (
 from .tables import Column, Table
 
 REPRODUCED, NOT_REPRODUCED, INCONCLUSIVE = "reproduced", "not reproduced", "inconclusive"
+MIN_SEEDS_FOR_VERDICT = 3
+"""Fewest seeds per method for a verdict other than inconclusive."""
 
 
 @dataclass(frozen=True)
@@ -101,13 +110,29 @@ stratified by method, {N_RESAMPLES:,} resamples, fixed seed):
 - **not reproduced**: hi < p or hi ≤ 0: the interval excludes the paper's size, or lies at
   or beyond no effect;
 - **inconclusive**: otherwise (lo ≤ 0 < hi and hi ≥ p: no effect and the paper's size both
-  fit), and wherever a method involved has fewer than two seeds (no interval).
+  fit); and always where a method compared has fewer than {MIN_SEEDS_FOR_VERDICT} seeds,
+  or where a run compared is censored (*censored* > 0, see below).
+
+Few seeds: a percentile bootstrap interval can only span the means of resampled seeds, so
+with 2 seeds per method it is about [min, max] and covers far less than 95 %, and with a
+handful of seeds it still undercovers. A verdict therefore needs at least
+{MIN_SEEDS_FOR_VERDICT} seeds per method, and verdicts from few seeds are provisional.
+
+Common horizon: each claim reads the runs it compares at their common horizon H, the last
+evaluation step of the shortest of them, so that runs of different lengths are compared over
+the same training steps: steps to a threshold count only crossings at steps ≤ H, and the final
+SR is the last evaluation at or before H. A run that has not reached a threshold by H is
+censored: it counts as H + eval_every, the earliest step it could still reach it at, so its
+steps are a lower bound, and an effect computed with it is a bound rather than an estimate
+(if neither method reaches the threshold, every seed has the same value and the interval is
+[0, 0] although nothing was measured). *censored* counts such runs of both methods; the
+stored-ratio claim uses each run's counters over its whole training.
 
 *ours*, *ci_low* and *ci_high* are the effect and its interval in % (relative reduction of
-mean steps vs SCR; runs that never reach a threshold count as their length + eval_every) or
-percentage points (differences of mean final SR, of SR ranges over the K both settings ran),
-except for the stored-ratio claim, where they are the mean stored collision ratio (%) itself
-and the effect is 1 % minus it. A claim that a condition has no runs for is left out."""
+mean steps vs SCR) or percentage points (differences of mean final SR, of SR ranges over the
+K both settings ran), except for the stored-ratio claim, where they are the mean stored
+collision ratio (%) itself and the effect is 1 % minus it. *seeds* is the fewest seeds of a
+method compared. A claim that a condition has no runs for is left out."""
 
 
 @dataclass(frozen=True)
@@ -120,12 +145,15 @@ class ClaimRow:
     ours: float
     ci_low: float
     ci_high: float
+    seeds: int  # the fewest seeds of a method compared
+    censored: int  # censored runs among those compared
     verdict: str
 
 
-def verdict(effect: Interval, claimed: float = 0.0) -> str:
-    """The decision rule: ``effect`` > 0 is the paper's side, ``claimed`` (>= 0) its size."""
-    if math.isnan(effect.low) or math.isnan(effect.high):
+def verdict(effect: Interval, claimed: float = 0.0, *, seeds: int, censored: int = 0) -> str:
+    """The decision rule: ``effect`` > 0 is the paper's side, ``claimed`` (>= 0) its size,
+    ``seeds`` the fewest seeds of a method compared, ``censored`` the censored runs compared."""
+    if seeds < MIN_SEEDS_FOR_VERDICT or censored or math.isnan(effect.low + effect.high):
         return INCONCLUSIVE
     if effect.high < claimed or effect.high <= 0:
         return NOT_REPRODUCED
@@ -133,10 +161,17 @@ def verdict(effect: Interval, claimed: float = 0.0) -> str:
 
 
 def _row(
-    claim: str, condition: Condition, paper: str, effect: Interval, claimed: float
+    claim: str,
+    condition: Condition,
+    paper: str,
+    effect: Interval,
+    claimed: float,
+    seeds: int,
+    censored: int = 0,
 ) -> ClaimRow:
     """A row whose shown value is the effect itself, in % or percentage points."""
     shown = effect.scaled(100.0)
+    decided = verdict(effect, claimed, seeds=seeds, censored=censored)
     return ClaimRow(
         claim,
         condition.name,
@@ -144,13 +179,17 @@ def _row(
         shown.estimate,
         shown.low,
         shown.high,
-        verdict(effect, claimed),
+        seeds,
+        censored,
+        decided,
     )
 
 
-def _families(condition: Condition) -> Iterator[tuple[str, Samples]]:
-    for env_id in env_ids(condition.runs):
-        yield condition.family(env_id), Samples.of(condition.runs, env_id)
+def _families(condition: Condition, methods: Collection[str]) -> Iterator[tuple[str, Samples]]:
+    """Per env: its family and the samples of ``methods``' runs, read at their common horizon."""
+    runs = [r for r in condition.runs if r.method in methods]
+    for env_id in env_ids(runs):
+        yield condition.family(env_id), Samples.of(runs, env_id)
 
 
 def _unfiltered_budgets(condition: Condition) -> list[int]:
@@ -160,7 +199,7 @@ def _unfiltered_budgets(condition: Condition) -> list[int]:
 def earlier_claims(condition: Condition) -> Iterator[ClaimRow]:
     """MCB-K2 and MCB-K2-PF3 reach 50 / 70 / 80 % SR in fewer steps than SCR."""
     for method, claimed in PAPER.min_step_reduction.items():
-        for family, samples in _families(condition):
+        for family, samples in _families(condition, (method, BASELINE)):
             for measure in STEPS_MEASURES:
                 c = samples.comparison(measure, method, BASELINE)
                 if c is not None:
@@ -168,43 +207,47 @@ def earlier_claims(condition: Condition) -> Iterator[ClaimRow]:
                         f"{method} reaches {measure.threshold:.0%} SR in fewer steps than "
                         f"SCR, {family} family (reduction of mean steps, %)"
                     )
-                    yield _row(claim, condition, f"≥ {100 * claimed:.1f}", c.effect, claimed)
+                    paper = f"≥ {100 * claimed:.1f}"
+                    yield _row(claim, condition, paper, c.effect, claimed, c.seeds, c.censored)
 
 
 def final_sr_claims(condition: Condition) -> Iterator[ClaimRow]:
     """MCB-K2 ends with a higher final SR than SCR."""
-    for family, samples in _families(condition):
+    for family, samples in _families(condition, ("MCB-K2", BASELINE)):
         c = samples.comparison(FINAL_SR, "MCB-K2", BASELINE)
         if c is not None:
             mcb, scr = PAPER.final_sr["MCB-K2", family], PAPER.final_sr[BASELINE, family]
             paper = f"{100 * (mcb - scr):+.1f} ({mcb:.2f} vs {scr:.2f})"
             claim = f"MCB-K2 ends with a higher SR than SCR, {family} family (final SR, pp)"
-            yield _row(claim, condition, paper, c.effect, mcb - scr)
+            yield _row(claim, condition, paper, c.effect, mcb - scr, c.seeds)
 
 
 def budget_claims(condition: Condition) -> Iterator[ClaimRow]:
     """The smallest K ends above the largest K, and K = 50 ends below SCR (no filter)."""
     labels = [method_label("custom", k, None) for k in _unfiltered_budgets(condition)]
-    for family, samples in _families(condition):
-        c = samples.comparison(FINAL_SR, labels[0], labels[-1]) if len(labels) >= 2 else None
-        if c is not None:
-            claim = f"{c.method} ends with a higher SR than {c.baseline}, {family} family (pp)"
-            yield _row(claim, condition, "> 0", c.effect, 0.0)
-        c = samples.comparison(FINAL_SR, BASELINE, "MCB-K50")
-        if c is not None:
-            claim = f"MCB-K50 ends with a lower SR than SCR, {family} family (SCR minus it, pp)"
-            yield _row(claim, condition, "> 0", c.effect, 0.0)
+    lower = "MCB-K50 ends with a lower SR than SCR, {} family (SCR minus it, pp)"
+    pairs = [(BASELINE, "MCB-K50", lower)]
+    if len(labels) >= 2:
+        text = f"{labels[0]} ends with a higher SR than {labels[-1]}, {{}} family (pp)"
+        pairs.insert(0, (labels[0], labels[-1], text))
+    for method, baseline, text in pairs:
+        for family, samples in _families(condition, (method, baseline)):
+            c = samples.comparison(FINAL_SR, method, baseline)
+            if c is not None:
+                yield _row(text.format(family), condition, "> 0", c.effect, 0.0, c.seeds)
 
 
 def filter_range_claims(condition: Condition) -> Iterator[ClaimRow]:
     """The pose filter narrows the range of the final SR over K (the same K with and without)."""
     taus = sorted({r.tau for r in condition.runs if r.tau is not None})
+    unfiltered = _unfiltered_budgets(condition)
     for tau in taus:
-        for family, samples in _families(condition):
+        methods = {method_label("custom", k, t) for k in unfiltered for t in (None, tau)}
+        for family, samples in _families(condition, methods):
             final = {m: v for (m, key), v in samples.values.items() if key == FINAL_SR.key}
             budgets = [
                 k
-                for k in _unfiltered_budgets(condition)
+                for k in unfiltered
                 if method_label("custom", k, None) in final
                 and method_label("custom", k, tau) in final
             ]
@@ -212,6 +255,7 @@ def filter_range_claims(condition: Condition) -> Iterator[ClaimRow]:
                 continue
             groups = [final[method_label("custom", k, t)] for t in (None, tau) for k in budgets]
             effect = bootstrap_interval(groups, range_reduction(len(budgets)))
+            seeds = min(g.size for g in groups)
             before, after = PAPER.sr_range.get((None, family)), PAPER.sr_range.get((tau, family))
             claimed = 0.0 if after is None else before - after
             paper = (
@@ -224,7 +268,7 @@ def filter_range_claims(condition: Condition) -> Iterator[ClaimRow]:
                 f"PF{tau:g} narrows the final-SR range over K = {ks}, {family} family "
                 "(range without minus with the filter, pp)"
             )
-            yield _row(claim, condition, paper, effect, claimed)
+            yield _row(claim, condition, paper, effect, claimed, seeds)
 
 
 def stored_ratio_claims(condition: Condition) -> Iterator[ClaimRow]:
@@ -242,8 +286,9 @@ def stored_ratio_claims(condition: Condition) -> Iterator[ClaimRow]:
     shown = ratio.scaled(100.0)
     paper = f"{100 * PAPER.stored_ratio_k50_pf3:.2f} (< {100 * bound:g})"
     claim = "MCB-K50-PF3 stores under 1 % collision transitions (stored collision ratio, %)"
+    decided = verdict(effect, seeds=len(ratios))
     yield ClaimRow(
-        claim, condition.name, paper, shown.estimate, shown.low, shown.high, verdict(effect)
+        claim, condition.name, paper, shown.estimate, shown.low, shown.high, len(ratios), 0, decided
     )
 
 
@@ -265,7 +310,7 @@ def evaluate_claims(conditions: Sequence[Condition]) -> list[ClaimRow]:
 
 
 def claims_table(rows: Sequence[ClaimRow]) -> Table:
-    keys = ("claim", "condition", "paper", "ours", "ci_low", "ci_high", "verdict")
+    keys = tuple(f.name for f in fields(ClaimRow))
     cols = tuple(Column(k, k, 2) for k in keys)
     cells = [tuple(getattr(r, k) for k in keys) for r in rows]
     return Table("claims", "The paper's claims, condition by condition", cols, cells)

@@ -28,13 +28,13 @@ import numpy as np
 import yaml
 from omegaconf import DictConfig, OmegaConf
 
-from ..config import LENGTH_AND_LOGGING_FIELDS, TrainConfig, flat_fields
+from ..config import ENV_IDS, LENGTH_AND_LOGGING_FIELDS, TrainConfig, flat_fields
+from ..errors import UserError
 
 logger = logging.getLogger(__name__)
 
 METRICS = ("sr", "av", "ael", "ans")
 EVAL_COLUMNS = ("step", "env_id", *METRICS)
-ENV_ORDER = ("MCBNav-v0", "MCBNavUnseen-v0", "MCBNavHard-v0", "MCBNavHardUnseen-v0")
 THRESHOLDS = (0.5, 0.7, 0.8)
 BASELINE = "SCR"
 REPLAY_KEYS = (
@@ -49,7 +49,7 @@ METHOD_FIELDS = frozenset({"method", "collision_budget", "pf_tau_deg", "seed"})
 logging) are the condition: the common training setting that its methods are compared under."""
 
 
-class ReportError(ValueError):
+class ReportError(UserError):
     """A sweep or run directory that cannot be reported on (bad input to the report)."""
 
 
@@ -62,6 +62,11 @@ class Curve:
 
     def final(self, metric: str) -> float:
         return float(self.metrics[metric][-1])
+
+    def until(self, horizon: float) -> Curve:
+        """The evaluations at steps <= ``horizon``."""
+        keep = self.steps <= horizon
+        return Curve(self.steps[keep], {m: v[keep] for m, v in self.metrics.items()})
 
     def first_step_reaching(self, threshold: float) -> int | None:
         """First training step with SR >= ``threshold``, or None if never reached."""
@@ -157,14 +162,14 @@ def load_run(run_dir: Path) -> Run:
     tau = cfg.get("pf_tau_deg")
     tau = None if tau is None else float(tau)
     budget = int(cfg.collision_budget)
-    replay = _read_replay(run_dir / "replay_stats.json")
     curves = _read_curves(run_dir / "eval.csv")
     every = int(cfg.get("eval_every") or TrainConfig.eval_every)
     last = min(int(c.steps[-1]) for c in curves.values())
     if cfg.get("total_steps") is not None:
         final = int(cfg.total_steps) // every * every  # the trainer's last evaluation step
         if last < final:
-            raise ReportError(f"unfinished: last evaluation at step {last} of {final}")
+            raise ReportError(f"unfinished run: last evaluation at step {last} of {final}")
+    replay = _read_replay(run_dir / "replay_stats.json")
     return Run(
         path=run_dir,
         method=method_label(str(cfg.method), budget, tau),
@@ -220,9 +225,10 @@ def by_method(runs: Sequence[Run]) -> dict[str, list[Run]]:
 
 
 def env_ids(runs: Sequence[Run]) -> list[str]:
-    """Env ids found in the runs, in :data:`ENV_ORDER` (a training family before its unseen)."""
+    """Env ids found in the runs, in :data:`~mcb_maniskill.config.ENV_IDS` order (each task
+    pair's training family before its unseen one), unknown ids last."""
     found = {env for run in runs for env in run.curves}
-    rank = {env: i for i, env in enumerate(ENV_ORDER)}
+    rank = {env: i for i, env in enumerate(ENV_IDS)}
     return sorted(found, key=lambda e: (rank.get(e, len(rank)), e))
 
 

@@ -8,15 +8,19 @@ An interval needs at least two seeds in every method it involves; with fewer it 
 The percentile method (rather than BCa) stays defined when every resample gives the same value,
 as it does for a method whose seeds all reach SR 1.
 
-Per run and evaluation env, the measures (:data:`MEASURES`) are:
+Runs of one condition may differ in length (``total_steps`` is not part of a condition), so
+the runs compared are all read at their *common horizon* H, the last evaluation step of the
+shortest of them (:func:`common_horizon`); evaluations after H are ignored. Per run and
+evaluation env, the measures (:data:`MEASURES`) are:
 
-- steps to reach 50 / 70 / 80 % SR. A run that never reaches the threshold is *censored*: it
-  counts as its last evaluation step plus its ``eval_every``, the earliest step it could still
-  have reached it at, so a mean over censored runs is a lower bound and the tables count them;
-- the final SR, at the run's last evaluation;
+- steps to reach 50 / 70 / 80 % SR, counting crossings at steps <= H only. A run that has not
+  reached the threshold by H is *censored*: it counts as H plus its ``eval_every``, the earliest
+  step it could still have reached it at, so a mean over censored runs is a lower bound and
+  the tables and claims count them;
+- the final SR, at the run's last evaluation at or before H;
 - the early-window AUC: the normalised area under the SR curve over the first
   :data:`EARLY_FRACTION` of training, i.e. the mean SR over the evaluation steps in (0, W] with
-  W = 40 % of the shortest run compared (its last evaluation step), the same W for every method.
+  W = 40 % of H, the same W for every method.
 
 A comparison of method X with a baseline B has an *effect* (> 0 favours X): the relative
 reduction of mean steps ``1 - mean(X) / mean(B)`` for steps, the difference of means for SR and
@@ -118,17 +122,19 @@ class Measure:
     higher_is_better: bool
     threshold: float | None = None
 
-    def value(self, run: Run, curve: Curve, window_end: float) -> tuple[float, bool]:
-        """The run's value and whether it is censored (a threshold never reached)."""
+    def value(self, run: Run, curve: Curve, horizon: int) -> tuple[float, bool]:
+        """The run's value read at ``horizon`` and whether it is censored (a threshold not
+        reached by then); NaN where the run has no evaluation that the measure reads."""
+        seen = curve.until(horizon)
         if self.threshold is not None:
-            step = curve.first_step_reaching(self.threshold)
+            step = seen.first_step_reaching(self.threshold)
             if step is None:
-                return float(curve.steps[-1] + run.eval_every), True
+                return float(horizon + run.eval_every), True
             return float(step), False
         if self.key == "final_sr":
-            return curve.final("sr"), False
-        early = (curve.steps > 0) & (curve.steps <= window_end)  # the early-window AUC
-        return (float(curve.metrics["sr"][early].mean()) if early.any() else math.nan), False
+            return (seen.final("sr") if seen.steps.size else math.nan), False
+        early = (seen.steps > 0) & (seen.steps <= EARLY_FRACTION * horizon)  # early-window AUC
+        return (float(seen.metrics["sr"][early].mean()) if early.any() else math.nan), False
 
 
 STEPS_MEASURES = tuple(
@@ -139,9 +145,9 @@ EARLY_AUC = Measure("early_auc", "early-window AUC", True)
 MEASURES = (*STEPS_MEASURES, FINAL_SR, EARLY_AUC)
 
 
-def early_window_end(runs: Sequence[Run], env_id: str) -> float:
-    """End W of the early window in ``env_id``: :data:`EARLY_FRACTION` of the shortest run."""
-    return EARLY_FRACTION * min(int(c.steps[-1]) for c in curves_in(runs, env_id))
+def common_horizon(runs: Sequence[Run], env_id: str) -> int:
+    """Common horizon H of ``runs`` in ``env_id``: the last evaluation step of the shortest."""
+    return min(int(c.steps[-1]) for c in curves_in(runs, env_id))
 
 
 @dataclass(frozen=True)
@@ -167,32 +173,35 @@ class Comparison:
     env_id: str
     effect: Interval
     improvement: Interval  # P(a seed of method does better than a seed of baseline)
+    seeds: int  # the fewer seeds of the two methods
+    censored: int  # censored runs of both methods
 
 
 @dataclass(frozen=True)
 class Samples:
-    """Each measure's per-seed values for every method in one env, ``window_end`` the end of
-    the early window."""
+    """Each measure's per-seed values for every method in one env, all read at the runs'
+    common ``horizon``."""
 
     env_id: str
-    window_end: float
+    horizon: int
     values: dict[tuple[str, str], np.ndarray]  # (method, measure key) -> values by seed
     censored: dict[tuple[str, str], int]
 
     @classmethod
     def of(cls, runs: Sequence[Run], env_id: str) -> Samples:
+        """The samples of ``runs`` evaluated in ``env_id``, read at their :func:`common_horizon`."""
         evaluated = [r for r in runs if env_id in r.curves]
-        window_end = early_window_end(runs, env_id)
+        common = common_horizon(evaluated, env_id)
         values, censored = {}, {}
         for method, same in by_method(evaluated).items():
             same = sorted(same, key=lambda r: r.seed)
             for measure in MEASURES:
-                pairs = [measure.value(r, r.curves[env_id], window_end) for r in same]
+                pairs = [measure.value(r, r.curves[env_id], common) for r in same]
                 found = np.array([v for v, _ in pairs if not math.isnan(v)])
                 if found.size:
                     values[method, measure.key] = found
                     censored[method, measure.key] = sum(c for _, c in pairs)
-        return cls(env_id, window_end, values, censored)
+        return cls(env_id, common, values, censored)
 
     def methods(self) -> list[str]:
         return list(dict.fromkeys(m for m, _ in self.values))
@@ -221,6 +230,8 @@ class Samples:
             self.env_id,
             bootstrap_interval([x, base], effect),
             bootstrap_interval([sign * x, sign * base], prob_greater),
+            min(x.size, base.size),
+            self.censored[method, measure.key] + self.censored[baseline, measure.key],
         )
 
 

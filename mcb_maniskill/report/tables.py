@@ -24,8 +24,8 @@ from .stats import (
     Estimate,
     Interval,
     Measure,
+    common_horizon,
     comparisons,
-    early_window_end,
     estimates,
 )
 from .summaries import FinalMetrics, ReplaySummary, SrRange, Stat, ThresholdSteps
@@ -236,9 +236,17 @@ STATS_NOTES = (
     "better than a random seed of SCR (ties count 1/2)."
 )
 CENSORED_NOTE = (
-    "A run that never reaches a threshold counts as its last evaluation step + eval_every "
-    "(censored, counted in *Censored*), so a mean with censored runs is a lower bound."
+    "A run that has not reached a threshold by H counts as H + eval_every (censored, counted "
+    "in *Censored*), so a mean with censored runs is a lower bound."
 )
+
+
+def _horizon_note(runs: Sequence[Run]) -> str:
+    horizons = "; ".join(f"{env}: {common_horizon(runs, env):,}" for env in env_ids(runs))
+    return (
+        "Every run is read at the common horizon H, the last evaluation step of the shortest run "
+        f"in that env ({horizons}); later evaluations are ignored."
+    )
 
 
 def _with_comparisons(
@@ -269,7 +277,8 @@ def steps_intervals_table(runs: Sequence[Run]) -> Table:
         for e, c in _with_comparisons(runs, STEPS_MEASURES)
     ]
     title = "Steps to an SR threshold: bootstrap intervals over seeds"
-    return Table("steps_intervals", title, cols, cells, f"{STATS_NOTES} {CENSORED_NOTE}")
+    notes = f"{STATS_NOTES} {_horizon_note(runs)} {CENSORED_NOTE}"
+    return Table("steps_intervals", title, cols, cells, notes)
 
 
 def sr_intervals_table(runs: Sequence[Run]) -> Table:
@@ -286,12 +295,10 @@ def sr_intervals_table(runs: Sequence[Run]) -> Table:
         (e.method, e.env_id, e.measure.label, e.runs, e.value, *_versus(c))
         for e, c in _with_comparisons(runs, (FINAL_SR, EARLY_AUC))
     ]
-    windows = ", ".join(
-        f"{env}: steps (0, {early_window_end(runs, env):,.0f}]" for env in env_ids(runs)
-    )
-    auc_note = (
-        f"Early-window AUC: mean SR over the evaluations in the first {EARLY_FRACTION:.0%} of "
-        f"training (of the shortest run; {windows})."
+    measures_note = (
+        "Final SR: the last evaluation at or before H. Early-window AUC: mean SR over the "
+        f"evaluations in (0, {EARLY_FRACTION:g} H]."
     )
     title = "Final SR and early-window AUC: bootstrap intervals over seeds"
-    return Table("sr_intervals", title, cols, cells, f"{STATS_NOTES} {auc_note}")
+    notes = f"{STATS_NOTES} {_horizon_note(runs)} {measures_note}"
+    return Table("sr_intervals", title, cols, cells, notes)

@@ -8,13 +8,14 @@ beside it); several get one each in ``OUT/<condition>/``. Either way ``OUT`` als
 
 from __future__ import annotations
 
+import json
 import logging
 import os
 from collections.abc import Callable, Sequence
 from pathlib import Path
 
 from .claims import evaluate_claims, write_claims
-from .conditions import NAMED_FIELDS, Condition, load_conditions, single_condition
+from .conditions import CONTACT_FIELD, NAMED_FIELDS, Condition, load_conditions, single_condition
 from .figures import plot_k_ablation, plot_learning_curves, plot_steps_to_threshold
 from .runs import Run, by_method, env_ids
 from .summaries import final_metrics, replay_summary, sr_range_over_k, steps_to_threshold
@@ -79,9 +80,16 @@ def _intro(condition: Condition, source: Path | None) -> str:
     text = f"# MCB sweep report\n\n{runs}; condition `{condition.name}` ({setting}).\n"
     if condition.shared:
         paths = ", ".join(f"`{r.path}`" for r in condition.shared)
+        own = ", ".join(
+            sorted({json.loads(dict(r.setting)[CONTACT_FIELD]) for r in condition.shared})
+        )
         text += (
             f"\n{len(condition.shared)} K = 1 runs come from another contact model ({paths}): "
-            "a K = 1 episode ends at its first collision, so the contact model cannot act on it.\n"
+            "a K = 1 episode ends at its first collision, so the contact model changes neither "
+            "its training nor its SR, AEL and ANS. Their AV is the one measured under their own "
+            f"contact model ({own}): an evaluation episode differs only in its last, colliding "
+            "step (blocked at v = 0 under stall), so AV differs slightly from a K = 1 run of this "
+            "condition.\n"
         )
     return text
 
