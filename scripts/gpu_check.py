@@ -1,21 +1,29 @@
-"""Self-check of the GPU path on one NVIDIA GPU (about 5 minutes): `python scripts/gpu_check.py`.
+"""Self-check of the GPU path on one NVIDIA GPU (about 5 minutes, at most 8):
+`python scripts/gpu_check.py`.
 
 Asserts and prints, on ``physx_cuda`` with 64 envs of ``MCBNav-v0``:
 
 1. the build time per env (layouts, spawn tables, actors, GPU initialisation, first reset);
-2. the observation's shape, device and finiteness, and LiDAR ranges within range;
-3. the footprint gap after a reset (above 0.05 m for every env);
-4. the drive response: action [1, 0] gives about 0.5 m/s, [-1, 1] about 0 m/s and 1.57 rad/s;
-5. over 150 random steps with K = 2 (partial resets of done envs): collisions occur and at
+2. the footprint gap right after the build, before the script's first ``reset()`` (above 0
+   for every env);
+3. the observation's shape, device and finiteness, and LiDAR ranges within range;
+4. the footprint gap after a reset (above 0.05 m for every env);
+5. the drive response: action [1, 0] gives about 0.5 m/s, [-1, 1] about 0 m/s and 1.57 rad/s;
+6. over 150 random steps with K = 2 (partial resets of done envs): collisions occur and at
    least 90 % of them are flagged by the contact force; no collision on the first step after
    a reset; ``collision_count`` is 0 in the reset info; ``final_obs`` differs from ``obs``
    for done envs (through the trainer's ``make_vec_env``);
-6. the peak GPU memory;
+7. over 100 random steps with ``contact_model="stall"`` and K = 2: collisions occur; on each
+   collision step the base's pose (``info["pose"]`` and the simulator's) is its pre-step
+   pose within 1e-4 m and 1e-4 rad, the measured velocity in the observation is 0 (within
+   1e-6), and no step ends with the footprint more than 5 mm inside an obstacle;
+8. the peak GPU memory;
 
 then trains 64 envs for 16,384 steps, resumes the run to 24,576 steps and evaluates its
-checkpoint with ``eval.py`` on ``device=cuda`` and on ``device=cpu``. The run directories
-go to ``--out`` (default: a new temporary directory). Exits non-zero on the first failed
-check, or at once without CUDA.
+checkpoint with ``eval.py`` on ``device=cuda`` and on ``device=cpu``; the four runs' time
+limits (``TIMEOUTS``) sum to 6.5 minutes, which leaves 1.5 for the env checks. The run
+directories go to ``--out`` (default: a new temporary directory). Exits non-zero on the
+first failed check, or at once without CUDA.
 """
 
 from __future__ import annotations
@@ -35,6 +43,9 @@ ENV_ID = "MCBNav-v0"
 NUM_ENVS = 64
 ROOT = Path(__file__).resolve().parent.parent
 TRAIN = ["protocol=gpu", f"num_envs={NUM_ENVS}", "eval_every=8192", "eval_episodes=10"]
+TIMEOUTS = {"train": 150, "resume": 120, "eval": 60}  # seconds; eval runs twice: 390 in all
+STALL_STEPS = 100
+POSE_TOLERANCE = 1e-4  # m and rad
 
 
 class CheckFailed(Exception):
@@ -60,6 +71,9 @@ def env_checks() -> None:
     report(f"build ({NUM_ENVS} envs, incl. GPU init and reset)", f"{per_env:.3f} s per env")
     check(per_env < 1.0, f"build took {per_env:.2f} s per env (limit 1 s)")
     u = env.unwrapped
+    gap = u.footprint_gap().min().item()
+    report("smallest footprint gap before the first reset", f"{gap:.3f} m")
+    check(gap > 0, f"a base is {-gap:.3f} m inside the layout after the build")
     obs, _ = env.reset(seed=0)
     lidar = obs[:, : u.num_beams]
     report("observation", f"{tuple(obs.shape)} on {obs.device}")
@@ -113,6 +127,47 @@ def env_checks() -> None:
     report("done envs with final_obs != obs (make_vec_env)", f"{differ} of {done_rows}")
     check(done_rows > 0 and differ == done_rows, "final_obs equals obs for a done env")
     vec.close()
+
+
+def stall_checks() -> None:
+    """``contact_model="stall"``: a collision step leaves the base where it was, at rest."""
+    from mcb_maniskill.vec_env import make_single_env
+    from tasks.mcb_nav import wrap_angle
+
+    env = make_single_env(ENV_ID, "physx_cuda", NUM_ENVS, collision_budget=2, contact_model="stall")
+    u = env.unwrapped
+    env.reset(seed=4)
+    generator = torch.Generator(device=u.device).manual_seed(1)
+    stalls, moved, turned, speed, gap = 0, 0.0, 0.0, 0.0, float("inf")
+    for _ in range(STALL_STEPS):
+        before = u.agent.pose2d.clone()
+        action = torch.rand(NUM_ENVS, 2, generator=generator, device=u.device) * 2 - 1
+        obs, _, terminated, truncated, info = env.step(action)
+        hit = info["collision"]
+        gap = min(gap, u.footprint_gap().min().item())
+        if hit.any():
+            stalls += int(hit.sum())
+            for pose in (info["pose"][hit], u.agent.pose2d[hit]):
+                moved = max(moved, (pose[:, :2] - before[hit, :2]).abs().max().item())
+                turned = max(turned, wrap_angle(pose[:, 2] - before[hit, 2]).abs().max().item())
+            speed = max(speed, obs[hit, -2:].abs().max().item())
+        done = terminated | truncated
+        if done.any():
+            env.reset(options=dict(env_idx=done.nonzero().squeeze(1)))
+    env.close()
+    report(
+        f"stall: collision steps in {STALL_STEPS} random steps",
+        f"{stalls}, moved {moved:.1e} m, turned {turned:.1e} rad, |v|, |w| {speed:.1e}",
+    )
+    report("stall: smallest footprint gap after a step", f"{1000 * gap:.1f} mm")
+    check(stalls > 0, f"no collision in {STALL_STEPS} random steps under stall")
+    check(moved <= POSE_TOLERANCE, f"a stalled base moved {moved:.2e} m")
+    check(turned <= POSE_TOLERANCE, f"a stalled base turned {turned:.2e} rad")
+    check(speed <= 1e-6, f"a stalled base reads a velocity of {speed:.2e}")
+    check(gap >= -0.005, f"a base ended a step {-1000 * gap:.1f} mm inside an obstacle")
+
+
+def report_memory() -> None:
     free, total = torch.cuda.mem_get_info()
     report(
         "peak GPU memory",
@@ -134,8 +189,8 @@ def run(args: list[str], timeout: float) -> None:
 def training_checks(out: Path) -> None:
     run_dir = out / "train"
     train = ["scripts/train.py", *TRAIN, f"hydra.run.dir={run_dir}"]
-    run([*train, "total_steps=16384"], timeout=240)
-    run([*train, "total_steps=24576", "resume=true"], timeout=180)
+    run([*train, "total_steps=16384"], timeout=TIMEOUTS["train"])
+    run([*train, "total_steps=24576", "resume=true"], timeout=TIMEOUTS["resume"])
     with (run_dir / "eval.csv").open() as f:
         steps = sorted({int(row["step"]) for row in csv.DictReader(f)})
     check(steps == [8192, 16384, 24576], f"eval.csv has the steps {steps}")
@@ -149,7 +204,7 @@ def training_checks(out: Path) -> None:
                 f"device={device}",
                 f"hydra.run.dir={eval_dir}",
             ],
-            timeout=120,
+            timeout=TIMEOUTS["eval"],
         )
         metrics = json.loads((eval_dir / "metrics.json").read_text())
         report(f"eval.py device={device}", f"SR {metrics['sr']:.2f}, AEL {metrics['ael']:.1f}")
@@ -166,6 +221,8 @@ def main() -> None:
     print(f"gpu_check on {torch.cuda.get_device_name()}, runs in {out}", flush=True)
     try:
         env_checks()
+        stall_checks()
+        report_memory()
         training_checks(out)
     except (CheckFailed, subprocess.TimeoutExpired) as err:
         sys.exit(f"gpu_check FAILED: {err}")
