@@ -479,13 +479,23 @@ class MCBNavHardEnv(MCBNavEnv):
     **Task Description:**
     The navigation task of ``MCBNav-v0`` in a harder training family: two dividers split
     the arena into three strips, each divider open only at one narrow (0.5 m) passage;
-    three U-shaped dead ends (0.8-1.0 m wide inside, deep enough to drive in) and 20
-    scattered training shapes. Most start/goal pairs are joined only through one or two
-    narrow passages.
+    three U-shaped dead ends (0.7-0.8 m wide inside, 0.5-0.7 m deep: the robot can drive
+    in and must turn on the spot to leave) and 29-39 scattered training shapes that may
+    come within 5 cm of the dividers; starts and goals keep only 4 cm from obstacles
+    (``SPAWN_MARGIN``). Most start/goal pairs are joined only through one or two narrow
+    passages; dense clutter can cut a strip off, so the reachable region spans all three
+    strips in most layouts and at least two in all.
 
     **Randomizations:** as ``MCBNav-v0``.
 
     **Success Conditions:** as ``MCBNav-v0``.
+
+    **Calibration** (CPU, 2026-12-16):
+    - ``python scripts/random_collisions.py --layouts 5 --steps 2000``: a uniformly
+      random policy collides 0.0734 times per step here and 0.0813 on
+      ``MCBNavHardUnseen-v0``, against 0.0420 and 0.0421 on ``MCBNav-v0`` and
+      ``MCBNavUnseen-v0`` (1.75x and 1.93x: short of the 2x aimed for);
+    - the SCR pilot on this pair is in docs/results.md.
     """
 
     LAYOUT_FAMILY = "hard"
@@ -496,9 +506,10 @@ class MCBNavHardEnv(MCBNavEnv):
 class MCBNavHardUnseenEnv(MCBNavEnv):
     """
     **Task Description:**
-    The unseen family of the hard pair: two short narrow corridors, three U-shaped dead
-    ends and 26 scattered unseen shapes (U-shapes, triangles, concave blobs, thin walls,
-    posts), never used in training.
+    The unseen family of the hard pair: two dividers, each passable only through one
+    short narrow corridor (0.5 m wide, 0.8-1.2 m long), three U-shaped dead ends and 44
+    scattered unseen shapes (U-shapes, triangles, concave blobs, thin walls, posts), never
+    used in training; spawns as in ``MCBNavHard-v0``.
 
     **Randomizations:** as ``MCBNav-v0``.
 
