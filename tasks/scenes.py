@@ -295,13 +295,17 @@ def layout_scale(bounding_radius: float, family: str) -> float:
 def make_layout(
     family: str, rng: np.random.Generator, half_size: float, scale: float = 1.0
 ) -> Layout:
-    """A layout of ``family`` (a key of :data:`FAMILIES`) zoomed by ``scale`` about the
-    arena centre: arena, obstacles, gaps and passages (heights stay); the family's own
-    layout object when ``scale`` is 1."""
-    layout = FAMILIES[family](rng, half_size)
+    """A layout of ``family`` (a key of :data:`FAMILIES`) zoomed by ``scale``
+    (:func:`zoom_layout`)."""
+    return zoom_layout(FAMILIES[family](rng, half_size), scale)
+
+
+def zoom_layout(layout: Layout, scale: float) -> Layout:
+    """``layout`` zoomed by ``scale`` about the arena centre: arena, obstacles, gaps and
+    passages (heights stay); ``layout`` itself when ``scale`` is 1."""
     if scale == 1.0:
         return layout
     obstacles = [
         Obstacle([p * scale for p in o.polygons], o.height, o.kind) for o in layout.obstacles
     ]
-    return Layout(half_size * scale, obstacles, layout.wall_thickness, layout.wall_height)
+    return Layout(layout.half_size * scale, obstacles, layout.wall_thickness, layout.wall_height)

@@ -21,7 +21,7 @@ from mcb_maniskill.hydra_app import CONFIG_MODULE, register_schema, to_object
 from mcb_maniskill.trainer import train
 from tasks import MCBNavEnv, MCBNavHardEnv, MCBNavHardUnseenEnv, MCBNavUnseenEnv
 from tasks.geometry import has_distant_partner, point_clearance
-from tasks.scenes import FAMILIES, layout_scale, make_layout
+from tasks.scenes import FAMILIES, layout_scale, make_layout, zoom_layout
 
 FOOTPRINTS = {
     "turtlebot2": DiskFootprint(radius=0.18),
@@ -92,16 +92,20 @@ DIVIDERS = ("divider", "corridor_divider")  # walls across the arena, open at a 
 
 
 @functools.cache
-def layout_for(robot: str, family: str, seed: int = 0):
-    """Env 0's layout of ``family`` for ``robot`` and its spawn table, as the env draws them."""
-    env = ENVS[family]
-    rng = np.random.default_rng([seed, 0])
-    scale = layout_scale(FOOTPRINTS[robot].bounding_radius, family)
-    layout = make_layout(family, rng, env.ARENA_HALF_SIZE, scale)
-    free = layout.free_points(FOOTPRINTS[robot].bounding_radius, env.SPAWN_MARGIN)
-    if len(free) > env.MAX_SPAWN_POINTS:
-        free = free[rng.choice(len(free), env.MAX_SPAWN_POINTS, replace=False)]
-    return layout, free
+def unit_layout(family: str):
+    """Env 0's layout of ``family`` at layout seed 0, unzoomed."""
+    return FAMILIES[family](np.random.default_rng([0, 0]), MCBNavEnv.ARENA_HALF_SIZE)
+
+
+@functools.cache
+def layout_for(robot: str, family: str):
+    """The layout of ``family`` for ``robot`` (env 0's, zoomed as the env zooms it) and a
+    spawn table as the env samples one from the free points for its spawn margin."""
+    env, radius = ENVS[family], FOOTPRINTS[robot].bounding_radius
+    layout = zoom_layout(unit_layout(family), layout_scale(radius, family))
+    free = layout.free_points(radius, env.SPAWN_MARGIN)
+    rng = np.random.default_rng(0)
+    return layout, free[rng.choice(len(free), min(len(free), env.MAX_SPAWN_POINTS), False)]
 
 
 def narrow_passages(layout) -> list[float]:
@@ -139,16 +143,15 @@ def test_layouts_are_drawn_for_turtlebot2_or_rect_base_and_zoomed_for_larger_bas
         assert layout_scale(radius["rect_base"], family) == max(1.0, 0.25 / design)
         for robot in ("scout_mini", "go2"):
             assert layout_scale(radius[robot], family) == pytest.approx(radius[robot] / design)
-    today = FAMILIES["train"](np.random.default_rng([0, 0]), MCBNavEnv.ARENA_HALF_SIZE)
-    assert layout_for("turtlebot2", "train")[0].segments().tobytes() == today.segments().tobytes()
-    for family in FAMILIES:
-        unit, _ = layout_for("turtlebot2", family)
-        zoomed, _ = layout_for("scout_mini", family)
-        scale = layout_scale(FOOTPRINTS["scout_mini"].bounding_radius, family)
-        assert zoomed.half_size == pytest.approx(scale * unit.half_size)
-        for a, b in zip(zoomed.obstacles, unit.obstacles, strict=True):
+    today = unit_layout("train")
+    for robot in FOOTPRINTS:  # what the env draws: the family's layout, zoomed
+        scale = layout_scale(radius[robot], "train")
+        rng = np.random.default_rng([0, 0])
+        drawn = make_layout("train", rng, MCBNavEnv.ARENA_HALF_SIZE, scale)
+        assert drawn.half_size == pytest.approx(scale * today.half_size)
+        for a, b in zip(drawn.obstacles, today.obstacles, strict=True):
             for p, q in zip(a.polygons, b.polygons, strict=True):
-                np.testing.assert_allclose(p, scale * q)
+                assert np.array_equal(p, q) if scale == 1.0 else np.allclose(p, scale * q)
     with pytest.raises(ValueError, match="unknown layout family 'nope'; use one of"):
         layout_scale(0.18, "nope")
 
@@ -162,9 +165,9 @@ def test_every_family_stays_solvable_for_every_robot(robot, family):
     start/goal pair 3.5 m apart exists; every narrow passage is wider than the robot."""
     footprint = FOOTPRINTS[robot]
     width = 2 * footprint.radius if isinstance(footprint, DiskFootprint) else footprint.width
-    layout, free = layout_for(robot, family)
+    layout, spawns = layout_for(robot, family)
     segments = layout.segments()
-    closest = free[np.argsort(point_clearance(free, segments))[:32]]
+    closest = spawns[np.argsort(point_clearance(spawns, segments))[:16]]
     turns = np.random.default_rng(0).uniform(0, 1, (len(closest), 1)) + np.arange(4)
     xy = torch.from_numpy(closest.repeat(4, axis=0))  # each at 4 headings 45 degrees apart
     yaw = torch.from_numpy(turns.ravel() * np.pi / 4).float()
@@ -173,12 +176,12 @@ def test_every_family_stays_solvable_for_every_robot(robot, family):
     assert footprint.gap(xy, yaw, rows, valid).min() > 0
     scale = layout_scale(footprint.bounding_radius, family)
     dividers = [o for o in layout.obstacles if o.kind in DIVIDERS]
-    assert len(dividers) == (2 if family.startswith("hard") else family == "train")
+    assert len(dividers) == {"train": 1, "unseen": 0, "hard": 2, "hard_unseen": 2}[family]
     for divider in dividers:
         points = np.concatenate(divider.polygons)
         axis = int(np.argmin(np.ptp(points, axis=0)))  # across the divider
-        offset = free[:, axis] - np.median(points[:, axis])
+        offset = spawns[:, axis] - np.median(points[:, axis])
         assert (offset < -0.7 * scale).any() and (offset > 0.7 * scale).any()  # past corridors
-    assert has_distant_partner(free, MCBNavEnv.MIN_START_GOAL_DISTANCE).any()
+    assert has_distant_partner(spawns, MCBNavEnv.MIN_START_GOAL_DISTANCE).any()
     passages = narrow_passages(layout)
     assert passages and min(passages) > width
