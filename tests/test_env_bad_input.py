@@ -13,7 +13,7 @@ import torch
 from mcb_maniskill.vec_env import make_vec_env
 from tasks import MCBNavEnv
 from tasks.geometry import Layout, Obstacle, box_polygon
-from tasks.scenes import FAMILIES
+from tasks.scenes import DESIGN_RADII, FAMILIES
 
 CPU_KWARGS = dict(num_envs=1, obs_mode="state", sim_backend="physx_cpu", render_backend="none")
 
@@ -159,5 +159,6 @@ def blocked_layout(rng: np.random.Generator, half_size: float = 2.5) -> Layout:
 @pytest.mark.parametrize("env_class", [FarGoalEnv, BlockedEnv])
 def test_impossible_layout_raises_instead_of_hanging(monkeypatch, env_class):
     monkeypatch.setitem(FAMILIES, "test_blocked", blocked_layout)
+    monkeypatch.setitem(DESIGN_RADII, "test_blocked", 0.25)  # a family has a design radius
     with deadline(60), pytest.raises(ValueError, match="no collision-free start/goal pair"):
         env_class(**CPU_KWARGS)

@@ -12,8 +12,14 @@ from tasks import MCBNavEnv
 from tasks.geometry import Layout, point_clearance
 from tasks.scenes import FAMILIES
 
-FAMILY_OF = {"MCBNav-v0": "train", "MCBNavUnseen-v0": "unseen"}
+FAMILY_OF = {
+    "MCBNav-v0": "train",
+    "MCBNavUnseen-v0": "unseen",
+    "MCBNavHard-v0": "hard",
+    "MCBNavHardUnseen-v0": "hard_unseen",
+}
 ROBOT_DIAMETER = 0.36
+HALF_SIZE = MCBNavEnv.ARENA_HALF_SIZE  # the layouts the envs build
 
 
 @pytest.fixture(scope="module")
@@ -67,9 +73,11 @@ def test_unseen_family_uses_other_obstacle_kinds(twins):
     seen = {f: set() for f in FAMILIES}
     for family, make_layout in FAMILIES.items():
         for seed in range(10):
-            seen[family] |= kinds(make_layout(np.random.default_rng([seed, 0]), 2.5))
+            seen[family] |= kinds(make_layout(np.random.default_rng([seed, 0]), HALF_SIZE))
     assert seen["train"].isdisjoint(seen["unseen"]), seen
     assert len(seen["train"]) >= 3 and len(seen["unseen"]) >= 3
+    # the hard pair shares only its U-shaped dead ends
+    assert seen["hard"] & seen["hard_unseen"] == {"trap"}, seen
     for env_id, (env, _) in twins.items():
         assert kinds(env.unwrapped.layouts[0]) <= seen[FAMILY_OF[env_id]]
 
@@ -86,7 +94,12 @@ def narrow_passage(layout: Layout) -> tuple[np.ndarray, np.ndarray]:
         cuts = [(end, begin) for (_, end), (begin, _) in zip(spans, spans[1:], strict=False)]
         lo, hi = min(cuts, key=lambda c: c[1] - c[0])
         return along * (lo + hi) / 2 + across * (points @ across).mean(), across
-    walls = by_kind["corridor"].polygons  # two parallel boxes; first edge runs lengthwise
+    # a corridor: two parallel boxes (a corridor divider's last two); first edge lengthwise
+    walls = (
+        by_kind["corridor"].polygons
+        if "corridor" in by_kind
+        else by_kind["corridor_divider"].polygons[-2:]
+    )
     edge = walls[0][1] - walls[0][0]
     return np.concatenate(walls).mean(axis=0), edge / np.linalg.norm(edge)
 
@@ -94,7 +107,7 @@ def narrow_passage(layout: Layout) -> tuple[np.ndarray, np.ndarray]:
 @pytest.mark.parametrize("family", list(FAMILIES))
 def test_every_layout_has_a_narrow_passage_the_robot_fits_through(family):
     for seed in range(8):
-        layout = FAMILIES[family](np.random.default_rng([seed, 0]), 2.5)
+        layout = FAMILIES[family](np.random.default_rng([seed, 0]), HALF_SIZE)
         centre, through = narrow_passage(layout)
         width = 2 * point_clearance(centre[None], layout.segments())[0]
         assert ROBOT_DIAMETER < width <= ROBOT_DIAMETER + 0.2, (seed, width)
