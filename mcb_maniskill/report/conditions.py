@@ -28,6 +28,8 @@ logger = logging.getLogger(__name__)
 CONTACT_FIELD = "contact_model"
 NAMED_FIELDS = ("env_id", CONTACT_FIELD)
 """Fields that every condition name shows; any other field shows only where conditions differ."""
+IMPLIED_FIELDS = frozenset({"eval_env_ids"})
+"""Fields that the named ones already determine (a run is evaluated on its own task pair)."""
 
 
 @dataclass(frozen=True)
@@ -62,7 +64,7 @@ def _check_unique(runs: Sequence[Run], name: str) -> None:
 def _names(settings: Sequence[dict[str, Any]]) -> list[str]:
     """Directory-safe names: the :data:`NAMED_FIELDS` values, then ``key=value`` of any other
     field that differs between the settings."""
-    differ = [k for k in _differing(settings) if k not in NAMED_FIELDS]
+    differ = [k for k in _differing(settings) if k not in {*NAMED_FIELDS, *IMPLIED_FIELDS}]
     names = []
     for s in settings:
         parts = [_text(s.get(k)) for k in NAMED_FIELDS] + [f"{k}={_text(s.get(k))}" for k in differ]
