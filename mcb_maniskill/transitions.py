@@ -14,6 +14,10 @@ from typing import Any
 import torch
 from torch import Tensor
 
+EARLY_STEPS = 5_000
+"""Env steps (summed over envs) of the early window in which :class:`ReplayStats` also counts
+episodes and collisions: how a budget shapes the data while the policy is still poor."""
+
 
 def _ratio(num: int, den: int) -> float:
     return num / den if den > 0 else 0.0
@@ -32,10 +36,24 @@ class ReplayStats:
     pf_filtered: Tensor
     stored: Tensor
     stored_collisions: Tensor
+    episodes: Tensor  # training episodes ended (success, budget spent, timeout or boundary)
+    early_episodes: Tensor  # of those, the ones ended within the first EARLY_STEPS
+    early_collisions: Tensor  # collision steps within the first EARLY_STEPS
 
     @classmethod
     def zeros(cls, device: torch.device | str) -> ReplayStats:
         return cls(*(torch.zeros((), dtype=torch.int64, device=device) for _ in fields(cls)))
+
+    @classmethod
+    def from_state(cls, state: dict[str, Any], device: torch.device) -> ReplayStats:
+        """Rebuild from :meth:`TransitionBuilder.state_dict`; counters that a checkpoint
+        written before they existed lacks start at 0."""
+        return cls(
+            *(
+                torch.as_tensor(state.get(f.name, 0), dtype=torch.int64, device=device).clone()
+                for f in fields(cls)
+            )
+        )
 
     def to_dict(self) -> dict[str, int | float]:
         """Totals and the paper's replay-table ratios (0.0 where the denominator is 0)."""
@@ -49,6 +67,11 @@ class ReplayStats:
             "candidate_ratio": _ratio(n["candidates"], n["transitions"]),
             "pf_filtered_ratio": _ratio(n["pf_filtered"], n["candidates"]),
             "stored_collision_ratio": _ratio(n["stored_collisions"], n["stored"]),
+            "episodes": n["episodes"],
+            "early_window_steps": EARLY_STEPS,
+            "early_episodes": n["early_episodes"],
+            "early_collisions": n["early_collisions"],
+            "early_collisions_per_episode": _ratio(n["early_collisions"], n["early_episodes"]),
         }
 
 
@@ -117,11 +140,15 @@ class TransitionBuilder:
             store = store & ~pf_drop
 
         s = self.stats
+        early = s.transitions < EARLY_STEPS  # 0-d bool tensor: no host sync
         s.transitions += self.num_envs
         s.candidates += collision.sum()
         s.pf_filtered += pf_drop.sum()
         s.stored += store.sum()
         s.stored_collisions += (store & collision).sum()
+        s.episodes += done.sum()
+        s.early_episodes += done.sum() * early
+        s.early_collisions += collision.sum() * early
 
         self.collision_heading = torch.where(collision, heading, self.collision_heading)
         self.has_collision_heading = (self.has_collision_heading | collision) & ~done
@@ -143,9 +170,4 @@ class TransitionBuilder:
             if value.shape != (self.num_envs,):
                 raise ValueError(f"{name}: expected ({self.num_envs},), got {tuple(value.shape)}")
             setattr(self, name, value.to(self.device, getattr(self, name).dtype).clone())
-        self.stats = ReplayStats(
-            **{
-                k: torch.as_tensor(v, dtype=torch.int64, device=self.device).clone()
-                for k, v in state["stats"].items()
-            }
-        )
+        self.stats = ReplayStats.from_state(state["stats"], self.device)

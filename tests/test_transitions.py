@@ -5,7 +5,7 @@ import math
 import pytest
 import torch
 
-from mcb_maniskill.transitions import TransitionBuilder
+from mcb_maniskill.transitions import EARLY_STEPS, TransitionBuilder
 
 FREE, COLL, SUCC, TIMEOUT = "free", "coll", "succ", "timeout"
 
@@ -115,8 +115,40 @@ def test_statistics_equal_hand_counts():
         "candidate_ratio": 0.5,
         "pf_filtered_ratio": 0.4,
         "stored_collision_ratio": 0.6,
+        "episodes": 2,
+        "early_window_steps": EARLY_STEPS,
+        "early_episodes": 2,
+        "early_collisions": 5,
+        "early_collisions_per_episode": 2.5,
     }
     assert all(type(v) in (int, float) for v in stats.values())
+
+
+def test_early_window_counts_stop_after_early_steps():
+    b = TransitionBuilder(2, "cpu")
+    t = torch.tensor
+    no, both = t([False, False]), t([True, True])
+    for _ in range(EARLY_STEPS // 2):  # 2 envs: EARLY_STEPS transitions, all early
+        b.step(no, both, t([0.0, 0.0]), both)
+    b.step(no, both, t([0.0, 0.0]), both)  # the first step after the window
+    stats = b.stats.to_dict()
+    assert stats["episodes"] == EARLY_STEPS + 2
+    assert stats["early_episodes"] == stats["early_collisions"] == EARLY_STEPS
+    assert stats["early_collisions_per_episode"] == 1.0
+
+
+def test_state_without_episode_counters_loads_as_zero():
+    b = TransitionBuilder(1, "cpu")
+    no, yes = torch.tensor([False]), torch.tensor([True])
+    b.step(no, yes, torch.tensor([0.0]), no)
+    state = b.state_dict()
+    for key in ("episodes", "early_episodes", "early_collisions"):
+        del state["stats"][key]
+    restored = TransitionBuilder(1, "cpu")
+    restored.load_state_dict(state)
+    stats = restored.stats.to_dict()
+    assert (stats["transitions"], stats["collision_candidates"]) == (1, 1)
+    assert stats["episodes"] == stats["early_episodes"] == 0
 
 
 def test_ratios_zero_when_empty():
