@@ -290,6 +290,37 @@ def test_replay_summary(runs):
     assert pf.runs == 2
     assert pf.means["collision_candidates"] == pytest.approx(200.5)
     assert pf.means["pf_filtered_ratio"] == pytest.approx(0.505)
+    # the fixture's counters: 100 dropped bridges of C = 100 K + seed candidates
+    assert rows[None, 1].repeat_share is None
+    assert k2.repeat_share == pytest.approx(
+        (np.mean([0, 1 / 201, 2 / 202]), 1 - np.mean([100 / c for c in (200, 201, 202)]))
+    )
+    assert "episodes" not in k2.means  # the fixture's files predate the episode counters
+
+
+def test_repeat_share_bounds_by_hand():
+    replay = {"collision_candidates": 228, "transitions": 30000, "stored": 29947, "pf_filtered": 0}
+    low, high = report.summaries.repeat_share_bounds(replay, 2)
+    assert (low, high) == pytest.approx((1 - 53 / 114, 1 - 53 / 228))
+    low3, _ = report.summaries.repeat_share_bounds(replay, 3)
+    assert low3 == pytest.approx(1 - 53 / 152)  # at K = 3 at least 2/3 of C are local
+    assert report.summaries.repeat_share_bounds(replay, 1) is None
+    assert report.summaries.repeat_share_bounds({"collision_candidates": 5}, 2) is None
+    few = dict(replay, stored=29000)  # more bridges than the fewest local collisions
+    assert report.summaries.repeat_share_bounds(few, 2)[0] == 0.0
+
+
+def test_replay_table_shows_episode_counters_where_every_run_has_them(tmp_path):
+    for seed, (episodes, early) in enumerate([(300, 2.0), (500, 3.0)]):
+        run_dir = tmp_path / f"k2_{seed}"
+        write_run(run_dir, "mcb_k2", seed, 2, None, (0.1, 0.3, 0.5, 0.7, 0.9))
+        stats = json.loads((run_dir / "replay_stats.json").read_text())
+        stats.update(episodes=episodes, early_collisions_per_episode=early)
+        (run_dir / "replay_stats.json").write_text(json.dumps(stats))
+    (row,) = report.replay_summary(report.load_runs(tmp_path))
+    assert (row.means["episodes"], row.means["early_collisions_per_episode"]) == (400.0, 2.5)
+    markdown = report.tables.replay_table([row]).to_markdown()
+    assert "| 400 | 2.50 |" in markdown
 
 
 def read_csv(path: Path) -> list[dict[str, str]]:

@@ -105,7 +105,7 @@ def test_other_differing_settings_name_the_condition(tmp_path):
     with (tmp_path / "b" / "config.yaml").open("a") as f:
         f.write("num_beams: 72\n")
     assert [c.name for c in report.load_conditions(tmp_path)] == [
-        f"{TRAIN}_slide_num_beams=36",
+        f"{TRAIN}_slide",  # the default num_beams stays unnamed
         f"{TRAIN}_slide_num_beams=72",
     ]
     with pytest.raises(report.ReportError, match="different settings .num_beams: 36, 72"):

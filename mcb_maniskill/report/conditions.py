@@ -21,6 +21,9 @@ from dataclasses import dataclass
 from pathlib import Path
 from typing import Any
 
+from omegaconf import OmegaConf
+
+from ..config import TrainConfig, flat_fields
 from .runs import ReportError, Run, group, read_runs
 
 logger = logging.getLogger(__name__)
@@ -63,11 +66,15 @@ def _check_unique(runs: Sequence[Run], name: str) -> None:
 
 def _names(settings: Sequence[dict[str, Any]]) -> list[str]:
     """Directory-safe names: the :data:`NAMED_FIELDS` values, then ``key=value`` of any other
-    field that differs between the settings."""
+    field that differs between the settings, where it is not the :class:`TrainConfig` default
+    (so that adding, say, a ``robot=go2`` condition leaves the other conditions' names as
+    they were)."""
     differ = [k for k in _differing(settings) if k not in {*NAMED_FIELDS, *IMPLIED_FIELDS}]
+    default = flat_fields(OmegaConf.structured(TrainConfig))
     names = []
     for s in settings:
-        parts = [_text(s.get(k)) for k in NAMED_FIELDS] + [f"{k}={_text(s.get(k))}" for k in differ]
+        parts = [_text(s.get(k)) for k in NAMED_FIELDS]
+        parts += [f"{k}={_text(s.get(k))}" for k in differ if s.get(k) != default.get(k)]
         names.append(re.sub(r"[^A-Za-z0-9._=+-]", "_", "_".join(parts)))
     return names
 

@@ -43,6 +43,14 @@ REPLAY_KEYS = (
     "pf_filtered_ratio",
     "stored_collision_ratio",
 )
+OPTIONAL_REPLAY_KEYS = (
+    "transitions",
+    "stored",
+    "pf_filtered",
+    "episodes",
+    "early_collisions_per_episode",
+)
+"""Counters read where a ``replay_stats.json`` has them (older runs lack the episode ones)."""
 _SR_EPS = 1e-9  # SR values are ratios of small integers; absorb float round-off
 METHOD_FIELDS = frozenset({"method", "collision_budget", "pf_tau_deg", "seed"})
 """Config fields that tell the runs of one condition apart; the others (but for run length and
@@ -139,7 +147,7 @@ def _read_replay(path: Path) -> dict[str, float] | None:
     missing = set(REPLAY_KEYS) - set(stats)
     if missing:
         raise ReportError(f"replay_stats.json lacks {sorted(missing)}")
-    return {k: float(stats[k]) for k in REPLAY_KEYS}
+    return {k: float(stats[k]) for k in (*REPLAY_KEYS, *OPTIONAL_REPLAY_KEYS) if k in stats}
 
 
 def _setting(cfg: DictConfig) -> tuple[tuple[str, str], ...]:

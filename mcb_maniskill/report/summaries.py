@@ -17,6 +17,7 @@ import numpy as np
 from .runs import (
     BASELINE,
     METRICS,
+    OPTIONAL_REPLAY_KEYS,
     REPLAY_KEYS,
     THRESHOLDS,
     Run,
@@ -75,10 +76,36 @@ class SrRange:
 
 @dataclass(frozen=True)
 class ReplaySummary:
+    """Mean replay counters of one (tau, K); ``means`` holds the optional counters
+    (:data:`~.runs.OPTIONAL_REPLAY_KEYS`) only where every run has them, and
+    ``repeat_share`` the mean of :func:`repeat_share_bounds` (None where undefined)."""
+
     tau: float | None
     budget: int
     runs: int
     means: dict[str, float]
+    repeat_share: tuple[float, float] | None
+
+
+def repeat_share_bounds(replay: dict[str, float], budget: int) -> tuple[float, float] | None:
+    """Bounds on the share of local collisions (those that leave budget) that are followed at
+    once by another collision, from a run's replay counters; None for K = 1 or without the
+    counters.
+
+    A local collision followed by a collision-free step in its episode is the only kind of
+    transition dropped as a bridge, so the dropped bridges B = transitions - stored -
+    pf_filtered count the local collisions *not* followed at once by another. Each episode
+    has at most one budget-ending collision among its at most K, so the local collisions
+    L of the C candidates lie in [C (K - 1) / K, C], and the share 1 - B / L lies between
+    1 - B / (C (K - 1) / K) (floored at 0) and 1 - B / C.
+    """
+    needed = ("collision_candidates", "transitions", "stored", "pf_filtered")
+    candidates = replay.get("collision_candidates", 0.0)
+    if budget < 2 or candidates <= 0 or any(k not in replay for k in needed):
+        return None
+    bridges = replay["transitions"] - replay["stored"] - replay["pf_filtered"]
+    fewest_local = candidates * (budget - 1) / budget
+    return max(0.0, 1.0 - bridges / fewest_local), 1.0 - bridges / candidates
 
 
 def final_metrics(runs: Sequence[Run]) -> list[FinalMetrics]:
@@ -146,6 +173,10 @@ def replay_summary(runs: Sequence[Run]) -> list[ReplaySummary]:
     rows = []
     for tau, budget in sorted(groups, key=lambda k: (tau_key(k[0]), k[1])):
         same = groups[tau, budget]
-        means = {key: float(np.mean([r.replay[key] for r in same])) for key in REPLAY_KEYS}
-        rows.append(ReplaySummary(tau, budget, len(same), means))
+        shared = [k for k in OPTIONAL_REPLAY_KEYS if all(k in r.replay for r in same)]
+        keys = [*REPLAY_KEYS, *shared]
+        means = {key: float(np.mean([r.replay[key] for r in same])) for key in keys}
+        bounds = [repeat_share_bounds(r.replay, budget) for r in same]
+        share = None if None in bounds else tuple(map(float, np.mean(bounds, axis=0)))
+        rows.append(ReplaySummary(tau, budget, len(same), means, share))
     return rows

@@ -195,18 +195,35 @@ def replay_table(rows: Sequence[ReplaySummary]) -> Table:
         Column("candidate_ratio_pct", "Candidate ratio (%)"),
         Column("pf_filtered_ratio_pct", "PF-filtered ratio (%)"),
         Column("stored_collision_ratio_pct", "Stored collision ratio (%)"),
+        Column("episodes", "Training episodes", 0),
+        Column("early_collisions_per_episode", "Collisions per episode, first 5,000 steps"),
+        Column("repeat_share_low_pct", "Local collisions followed at once by another, low (%)", 0),
+        Column("repeat_share_high_pct", "… high (%)", 0),
     )
-    cells: list[tuple[Cell, ...]] = [
-        (
-            _tau_cell(r.tau),
-            r.budget,
-            r.runs,
-            r.means["collision_candidates"],
-            *(_pct(r.means[k]) for k in REPLAY_KEYS[1:]),
+    cells: list[tuple[Cell, ...]] = []
+    for r in rows:
+        share = (math.nan, math.nan) if r.repeat_share is None else r.repeat_share
+        cells.append(
+            (
+                _tau_cell(r.tau),
+                r.budget,
+                r.runs,
+                r.means["collision_candidates"],
+                *(_pct(r.means[k]) for k in REPLAY_KEYS[1:]),
+                r.means.get("episodes", math.nan),
+                r.means.get("early_collisions_per_episode", math.nan),
+                *map(_pct, share),
+            )
         )
-        for r in rows
-    ]
-    return Table("replay_stats", "Replay-level collision statistics (mean over seeds)", cols, cells)
+    notes = (
+        "Collisions per episode count the collision steps and the episodes ended within the "
+        "first 5,000 env steps; — where a run's replay_stats.json predates these counters. "
+        "The share of local collisions (those that leave budget) followed at once by another "
+        "collision is bounded from the dropped bridge transitions; it is undefined for K = 1 "
+        "(`mcb_maniskill.report.summaries.repeat_share_bounds`)."
+    )
+    title = "Replay-level collision statistics (mean over seeds)"
+    return Table("replay_stats", title, cols, cells, notes)
 
 
 def sr_curves_table(runs: Sequence[Run], env_id: str) -> Table:
