@@ -8,7 +8,8 @@ Modules, in the order data flows through them:
 - :mod:`.stats`: bootstrap intervals, early-window AUC and the probability of improvement;
 - :mod:`.tables` and :mod:`.figures`: a condition's tables (Markdown + CSV) and PNG figures;
 - :mod:`.claims`: the paper's claims, their verdicts and the decision rule;
-- :mod:`.writer`: the report of each condition, ``claims.md`` / ``.csv`` and ``index.md``.
+- :mod:`.writer`: the report of each condition, ``claims.md`` / ``.csv`` and ``index.md``;
+- :mod:`.page`: tables over every condition, refreshed in place in a results page.
 """
 
 from .claims import PAPER, ClaimRow, evaluate_claims, verdict, write_claims

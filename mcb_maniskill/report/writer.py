@@ -14,9 +14,11 @@ import os
 from collections.abc import Callable, Sequence
 from pathlib import Path
 
+from ..config import TrainConfig
 from .claims import evaluate_claims, write_claims
 from .conditions import CONTACT_FIELD, NAMED_FIELDS, Condition, load_conditions, single_condition
 from .figures import plot_k_ablation, plot_learning_curves, plot_steps_to_threshold
+from .page import page_blocks, refresh_page
 from .runs import Run, by_method, env_ids
 from .summaries import final_metrics, replay_summary, sr_range_over_k, steps_to_threshold
 from .tables import (
@@ -123,37 +125,52 @@ def _methods(condition: Condition) -> str:
     return ", ".join(f"{m} ({len(g)})" for m, g in by_method(condition.runs).items())
 
 
-def write_index(conditions: Sequence[Condition], reports: Sequence[Path], out_dir: Path) -> Path:
-    """``index.md``: each condition with its setting, methods (runs) and report."""
+def conditions_table(conditions: Sequence[Condition], reports: Sequence[Path], base: Path) -> str:
+    """Markdown table of each condition with its setting, methods (runs) and report, linked
+    relative to ``base``."""
     lines = [
-        "# Conditions\n",
-        "The paper's claims in every condition: [claims.md](claims.md) "
-        "([claims.csv](claims.csv)).\n",
-        "| Condition | Task pair | Contact model | Runs | Methods (runs) | Shared K = 1 runs |",
-        "|---|---|---|---|---|---|",
+        "| Condition | Task pair | Contact model | Robot | Runs | Methods (runs) | "
+        "Shared K = 1 runs |",
+        "|---|---|---|---|---|---|---|",
     ]
     for condition, report in zip(conditions, reports, strict=True):
-        link = Path(os.path.relpath(report, out_dir)).as_posix()
+        link = Path(os.path.relpath(report, base)).as_posix()
+        setting = condition.setting
         lines.append(
             f"| [{condition.name}]({link}) | {condition.train_env} | "
-            f"{condition.setting.get('contact_model')} | {len(condition.runs)} | "
-            f"{_methods(condition)} | {len(condition.shared)} |"
+            f"{setting.get('contact_model')} | {setting.get('robot', TrainConfig.robot)} | "
+            f"{len(condition.runs)} | {_methods(condition)} | {len(condition.shared)} |"
         )
+    return "\n".join(lines)
+
+
+def write_index(conditions: Sequence[Condition], reports: Sequence[Path], out_dir: Path) -> Path:
+    """``index.md``: each condition with its setting, methods (runs) and report."""
     index = out_dir / "index.md"
-    index.write_text("\n".join(lines) + "\n")
+    index.write_text(
+        "# Conditions\n\nThe paper's claims in every condition: [claims.md](claims.md) "
+        f"([claims.csv](claims.csv)).\n\n{conditions_table(conditions, reports, out_dir)}\n"
+    )
     return index
 
 
-def report_sweep(sweep_dir: Path, out_dir: Path | None = None) -> Path:
+def report_sweep(sweep_dir: Path, out_dir: Path | None = None, page: Path | None = None) -> Path:
     """Report every condition below ``sweep_dir`` into ``out_dir`` (default
-    ``sweep_dir/report``); returns the report of a single condition, else ``index.md``."""
+    ``sweep_dir/report``); returns the report of a single condition, else ``index.md``.
+
+    ``page``: a Markdown page whose generated blocks are refreshed too (:mod:`.page`)."""
     conditions = load_conditions(sweep_dir)
     out = out_dir if out_dir is not None else sweep_dir / "report"
     single = len(conditions) == 1
     reports = [
         write_condition_report(c, out if single else out / c.name, sweep_dir) for c in conditions
     ]
-    write_claims(evaluate_claims(conditions), out)
+    claims = evaluate_claims(conditions)
+    write_claims(claims, out)
     index = write_index(conditions, reports, out)
+    if page is not None:
+        blocks = page_blocks(conditions, claims, conditions_table(conditions, reports, page.parent))
+        refreshed = refresh_page(page, blocks)
+        logger.info("refreshed %s: %s", page, ", ".join(refreshed) or "no generated blocks")
     logger.info("%d conditions: %s", len(conditions), index)
     return reports[0] if single else index

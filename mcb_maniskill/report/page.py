@@ -1,0 +1,111 @@
+"""A results page's generated blocks: tables over every condition, refreshed in place.
+
+A Markdown page (``docs/results.md``) marks each generated block with a pair of comments,
+``<!-- report:NAME -->`` and ``<!-- /report:NAME -->``. :func:`refresh_page` replaces what
+lies between them with the block of that name from :func:`page_blocks`:
+
+- ``claims``: the claims table (:mod:`.claims`);
+- ``conditions``: each condition with its setting, methods and report;
+- ``overview``: per condition, method and family, the steps to each SR threshold, the final
+  SR and the early-window AUC with their intervals;
+- ``mechanism``: the replay statistics of every condition (:func:`~.tables.replay_table`).
+
+The prose around the blocks is the page author's; only the blocks regenerate.
+"""
+
+from __future__ import annotations
+
+import re
+from collections.abc import Sequence
+from pathlib import Path
+
+from .claims import ClaimRow, claims_table
+from .conditions import Condition
+from .runs import ReportError
+from .stats import EARLY_AUC, FINAL_SR, MEASURES, STEPS_MEASURES, common_horizon, estimates
+from .summaries import replay_summary
+from .tables import Cell, Column, Table, replay_table
+
+_BLOCK = re.compile(r"(<!-- report:([a-z]+) -->\n)(.*?)(<!-- /report:\2 -->)", re.DOTALL)
+
+
+def overview_table(conditions: Sequence[Condition]) -> Table:
+    """One row per condition, method and evaluated family, read at the condition's common
+    horizon in that family."""
+    cols = (
+        Column("condition", "Condition"),
+        Column("method", "Method"),
+        Column("family", "Family"),
+        Column("runs", "Runs"),
+        Column("horizon", "Horizon H", 0),
+        *(Column(m.key, f"{m.label[0].upper()}{m.label[1:]} [95 % CI]", 0) for m in STEPS_MEASURES),
+        Column("censored", "Censored (50 / 70 / 80 %)"),
+        Column(FINAL_SR.key, "Final SR [95 % CI]", 3),
+        Column(EARLY_AUC.key, "Early-window AUC [95 % CI]", 3),
+    )
+    cells: list[tuple[Cell, ...]] = []
+    for condition in conditions:
+        found = {(e.method, e.env_id, e.measure.key): e for e in estimates(condition.runs)}
+        for method, env_id in dict.fromkeys((m, env) for m, env, _ in found):
+            row = [found.get((method, env_id, m.key)) for m in MEASURES]
+            if None in row:
+                continue
+            evaluated = [r for r in condition.runs if env_id in r.curves]
+            steps, (final, early) = row[: len(STEPS_MEASURES)], row[len(STEPS_MEASURES) :]
+            cells.append(
+                (
+                    condition.name,
+                    method,
+                    f"{condition.family(env_id)} ({env_id})",
+                    final.runs,
+                    common_horizon(evaluated, env_id),
+                    *(e.value for e in steps),
+                    " / ".join(str(e.censored) for e in steps),
+                    final.value,
+                    early.value,
+                )
+            )
+    notes = (
+        "Means over seeds with 95 % percentile bootstrap intervals. A censored run never "
+        "reached the threshold by H; its step count is then H + one evaluation interval, a "
+        "lower bound, so a censored mean is a bound too."
+    )
+    return Table("overview", "Every condition at a glance", cols, cells, notes)
+
+
+def mechanism_table(conditions: Sequence[Condition]) -> Table:
+    """The replay statistics of every condition, one row per condition, filter and K."""
+    rows: list[tuple[Cell, ...]] = []
+    template = replay_table([])
+    for condition in conditions:
+        table = replay_table(replay_summary(condition.runs))
+        rows += [(condition.name, *row) for row in table.rows]
+    cols = (Column("condition", "Condition"), *template.columns)
+    return Table("mechanism", template.title, cols, rows, template.notes)
+
+
+def page_blocks(
+    conditions: Sequence[Condition], claims: Sequence[ClaimRow], conditions_md: str
+) -> dict[str, str]:
+    """Every block a page may hold, by name, as Markdown (``conditions_md``: the conditions
+    table with its links relative to the page)."""
+    return {
+        "claims": claims_table(claims).to_markdown(),
+        "conditions": conditions_md,
+        "overview": overview_table(conditions).to_markdown(),
+        "mechanism": mechanism_table(conditions).to_markdown(),
+    }
+
+
+def refresh_page(page: Path, blocks: dict[str, str]) -> list[str]:
+    """Replace each marked block of ``page`` with ``blocks[NAME]``; returns the names
+    replaced. Raises :class:`ReportError` for a missing page or a block name it does not know."""
+    if not page.is_file():
+        raise ReportError(f"page {page} does not exist")
+    text = page.read_text()
+    unknown = sorted({m.group(2) for m in _BLOCK.finditer(text)} - set(blocks))
+    if unknown:
+        raise ReportError(f"{page}: unknown generated blocks {unknown}; known: {sorted(blocks)}")
+    replaced = [m.group(2) for m in _BLOCK.finditer(text)]
+    page.write_text(_BLOCK.sub(lambda m: f"{m.group(1)}{blocks[m.group(2)]}\n{m.group(4)}", text))
+    return replaced

@@ -1,0 +1,101 @@
+"""Tests for mcb_maniskill.report.page: cross-condition tables and refreshing a page."""
+
+from __future__ import annotations
+
+from pathlib import Path
+
+import pytest
+from test_report import ROOT, TRAIN, UNSEEN, write_run
+
+from mcb_maniskill import report
+from mcb_maniskill.report.page import mechanism_table, overview_table, refresh_page
+
+ROBOT_LINE = "robot: go2\n"
+
+
+@pytest.fixture()
+def sweep(tmp_path: Path) -> Path:
+    """SCR and MCB-K2 (2 seeds each) for the default robot, SCR (1 seed) for go2."""
+    root = tmp_path / "runs"
+    for seed in (0, 1):
+        write_run(root / f"scr{seed}", "scr", seed, 1, None, (0.1, 0.3, 0.5, 0.7, 0.9))
+        write_run(root / f"k2{seed}", "mcb_k2", seed, 2, None, (0.2, 0.5, 0.7, 0.8, 0.9))
+    write_run(root / "go2_scr0", "scr", 0, 1, None, (0.1, 0.2, 0.3, 0.4, 0.6))
+    with (root / "go2_scr0" / "config.yaml").open("a") as f:
+        f.write(ROBOT_LINE)
+    return root
+
+
+def test_overview_rows_per_condition_method_and_family(sweep):
+    conditions = report.load_conditions(sweep)
+    assert [c.name for c in conditions] == [f"{TRAIN}_slide", f"{TRAIN}_slide_robot=go2"]
+    table = overview_table(conditions)
+    keys = [(row[0], row[1], row[2]) for row in table.rows]
+    assert keys == [
+        (f"{TRAIN}_slide", "SCR", f"training ({TRAIN})"),
+        (f"{TRAIN}_slide", "SCR", f"unseen ({UNSEEN})"),
+        (f"{TRAIN}_slide", "MCB-K2", f"training ({TRAIN})"),
+        (f"{TRAIN}_slide", "MCB-K2", f"unseen ({UNSEEN})"),
+        (f"{TRAIN}_slide_robot=go2", "SCR", f"training ({TRAIN})"),
+        (f"{TRAIN}_slide_robot=go2", "SCR", f"unseen ({UNSEEN})"),
+    ]
+    go2 = table.rows[4]
+    assert go2[3] == 1  # runs
+    steps_50, steps_70, steps_80 = go2[5:8]
+    assert steps_50.estimate == 5000  # reached at the last evaluation, H = 5000
+    assert steps_70.estimate == steps_80.estimate == 6000  # never: censored at H + interval
+    assert go2[8] == "0 / 1 / 1"
+    assert go2[9].estimate == pytest.approx(0.6)  # final SR
+
+
+def test_mechanism_table_names_the_condition_of_each_row(sweep):
+    rows = mechanism_table(report.load_conditions(sweep)).rows
+    assert [(r[0], r[2]) for r in rows] == [
+        (f"{TRAIN}_slide", 1),
+        (f"{TRAIN}_slide", 2),
+        (f"{TRAIN}_slide_robot=go2", 1),
+    ]
+
+
+def test_refresh_page_replaces_only_the_marked_blocks(tmp_path):
+    page = tmp_path / "page.md"
+    page.write_text(
+        "intro\n<!-- report:claims -->\nold table\n<!-- /report:claims -->\nprose stays\n"
+    )
+    assert refresh_page(page, {"claims": "| new |", "overview": "unused"}) == ["claims"]
+    assert page.read_text() == (
+        "intro\n<!-- report:claims -->\n| new |\n<!-- /report:claims -->\nprose stays\n"
+    )
+    page.write_text("<!-- report:nosuch -->\n<!-- /report:nosuch -->\n")
+    with pytest.raises(report.ReportError, match="unknown generated blocks .'nosuch'."):
+        refresh_page(page, {"claims": ""})
+    with pytest.raises(report.ReportError, match="does not exist"):
+        refresh_page(tmp_path / "missing.md", {})
+
+
+def test_report_sweep_refreshes_a_page_with_links_relative_to_it(sweep, tmp_path):
+    docs = tmp_path / "docs"
+    docs.mkdir()
+    page = docs / "results.md"
+    blocks = ("claims", "conditions", "overview", "mechanism")
+    page.write_text("".join(f"<!-- report:{b} -->\n<!-- /report:{b} -->\n" for b in blocks))
+    report.report_sweep(sweep, docs / "report", page)
+    text = page.read_text()
+    assert f"[{TRAIN}_slide](report/{TRAIN}_slide/report.md)" in text
+    assert "| go2 |" in text
+    assert "Every condition" not in text  # tables only, without their titles
+    assert text.count("| Condition |") == 3  # the conditions, overview and mechanism tables
+
+
+def test_committed_results_page_is_what_the_committed_summaries_give(tmp_path):
+    """docs/results.md's generated blocks are up to date with docs/results/runs."""
+    committed = (ROOT / "docs" / "results.md").read_text()
+    page = tmp_path / "docs" / "results.md"
+    page.parent.mkdir()
+    page.write_text(committed)
+    runs = ROOT / "docs" / "results" / "runs"
+    report.report_sweep(runs, tmp_path / "docs" / "results" / "report", page)
+    assert page.read_text() == committed, (
+        "stale: python scripts/report.py docs/results/runs --out docs/results/report "
+        "--page docs/results.md"
+    )
