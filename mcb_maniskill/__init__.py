@@ -5,6 +5,11 @@ with numpy alone, without torch or ManiSkill.
 """
 
 import importlib
+import warnings
+
+# SAPIEN warns on import where the system has no libvulkan and then uses the copy it ships.
+# Nothing here renders (render_backend="none"), so that line would only clutter every command.
+warnings.filterwarnings("ignore", "Failed to find system libvulkan", UserWarning)
 
 __all__ = ["StepResult", "VecEnv", "make_vec_env"]
 
