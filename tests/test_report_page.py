@@ -8,7 +8,7 @@ import pytest
 from test_report import ROOT, TRAIN, UNSEEN, write_run
 
 from mcb_maniskill import report
-from mcb_maniskill.report.page import mechanism_table, overview_table, refresh_page
+from mcb_maniskill.report.page import mechanism_table, overview_table, refresh_page, robots_table
 
 ROBOT_LINE = "robot: go2\n"
 
@@ -48,6 +48,16 @@ def test_overview_rows_per_condition_method_and_family(sweep):
     assert go2[9].estimate == pytest.approx(0.6)  # final SR
 
 
+def test_robots_table_keeps_settings_run_with_several_robots(sweep, tmp_path):
+    conditions = report.load_conditions(sweep)
+    assert {row[0] for row in robots_table(conditions).rows} == {c.name for c in conditions}
+    hard = tmp_path / "hard"
+    write_run(hard, "scr", 0, 1, None, (0.1, 0.3, 0.5, 0.7, 0.9), env_id="MCBNavHard-v0")
+    with_hard = report.load_conditions(sweep.parent)  # the hard pair has one robot only
+    assert len(with_hard) == 3
+    assert {row[0] for row in robots_table(with_hard).rows} == {c.name for c in conditions}
+
+
 def test_mechanism_table_names_the_condition_of_each_row(sweep):
     rows = mechanism_table(report.load_conditions(sweep)).rows
     assert [(r[0], r[2]) for r in rows] == [
@@ -77,14 +87,14 @@ def test_report_sweep_refreshes_a_page_with_links_relative_to_it(sweep, tmp_path
     docs = tmp_path / "docs"
     docs.mkdir()
     page = docs / "results.md"
-    blocks = ("claims", "conditions", "overview", "mechanism")
+    blocks = ("claims", "conditions", "overview", "robots", "mechanism")
     page.write_text("".join(f"<!-- report:{b} -->\n<!-- /report:{b} -->\n" for b in blocks))
     report.report_sweep(sweep, docs / "report", page)
     text = page.read_text()
     assert f"[{TRAIN}_slide](report/{TRAIN}_slide/report.md)" in text
     assert "| go2 |" in text
     assert "Every condition" not in text  # tables only, without their titles
-    assert text.count("| Condition |") == 3  # the conditions, overview and mechanism tables
+    assert text.count("| Condition |") == 4  # conditions, overview, robots, mechanism
 
 
 def test_committed_results_page_is_what_the_committed_summaries_give(tmp_path):

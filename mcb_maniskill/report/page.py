@@ -8,6 +8,8 @@ lies between them with the block of that name from :func:`page_blocks`:
 - ``conditions``: each condition with its setting, methods and report;
 - ``overview``: per condition, method and family, the steps to each SR threshold, the final
   SR and the early-window AUC with their intervals;
+- ``robots``: the overview's rows of the conditions that differ only in the robot, for
+  settings that were run with more than one robot;
 - ``mechanism``: the replay statistics of every condition (:func:`~.tables.replay_table`).
 
 The prose around the blocks is the page author's; only the blocks regenerate.
@@ -15,10 +17,12 @@ The prose around the blocks is the page author's; only the blocks regenerate.
 
 from __future__ import annotations
 
+import json
 import re
 from collections.abc import Sequence
 from pathlib import Path
 
+from ..config import TrainConfig
 from .claims import ClaimRow, claims_table
 from .conditions import Condition
 from .runs import ReportError
@@ -73,6 +77,21 @@ def overview_table(conditions: Sequence[Condition]) -> Table:
     return Table("overview", "Every condition at a glance", cols, cells, notes)
 
 
+def robots_table(conditions: Sequence[Condition]) -> Table:
+    """:func:`overview_table` of the conditions whose setting was run with several robots."""
+    default = TrainConfig.robot
+
+    def without_robot(c: Condition) -> str:
+        return json.dumps({k: v for k, v in c.setting.items() if k != "robot"}, sort_keys=True)
+
+    robots: dict[str, set[str]] = {}
+    for c in conditions:
+        robots.setdefault(without_robot(c), set()).add(str(c.setting.get("robot", default)))
+    several = [c for c in conditions if len(robots[without_robot(c)]) > 1]
+    table = overview_table(several)
+    return Table("robots", "Per robot", table.columns, table.rows, table.notes)
+
+
 def mechanism_table(conditions: Sequence[Condition]) -> Table:
     """The replay statistics of every condition, one row per condition, filter and K."""
     rows: list[tuple[Cell, ...]] = []
@@ -93,6 +112,7 @@ def page_blocks(
         "claims": claims_table(claims).to_markdown(),
         "conditions": conditions_md,
         "overview": overview_table(conditions).to_markdown(),
+        "robots": robots_table(conditions).to_markdown(),
         "mechanism": mechanism_table(conditions).to_markdown(),
     }
 
