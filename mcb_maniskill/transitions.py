@@ -39,6 +39,8 @@ class ReplayStats:
     episodes: Tensor  # training episodes ended (success, budget spent, timeout or boundary)
     early_episodes: Tensor  # of those, the ones ended within the first EARLY_STEPS
     early_collisions: Tensor  # collision steps within the first EARLY_STEPS
+    local_collisions: Tensor  # collisions after which the episode goes on (budget left)
+    repeat_collisions: Tensor  # collisions right after a local one of the same episode
 
     @classmethod
     def zeros(cls, device: torch.device | str) -> ReplayStats:
@@ -46,8 +48,9 @@ class ReplayStats:
 
     @classmethod
     def from_state(cls, state: dict[str, Any], device: torch.device) -> ReplayStats:
-        """Rebuild from :meth:`TransitionBuilder.state_dict`; counters that a checkpoint
-        written before they existed lacks start at 0."""
+        """Rebuild from :meth:`TransitionBuilder.state_dict`. Counters that a checkpoint
+        written before they existed lacks start at 0, so a run resumed from one counts its
+        episodes and repeats from the resume on."""
         return cls(
             *(
                 torch.as_tensor(state.get(f.name, 0), dtype=torch.int64, device=device).clone()
@@ -72,6 +75,9 @@ class ReplayStats:
             "early_episodes": n["early_episodes"],
             "early_collisions": n["early_collisions"],
             "early_collisions_per_episode": _ratio(n["early_collisions"], n["early_episodes"]),
+            "local_collisions": n["local_collisions"],
+            "repeat_collisions": n["repeat_collisions"],
+            "repeat_share": _ratio(n["repeat_collisions"], n["local_collisions"]),
         }
 
 
@@ -146,9 +152,12 @@ class TransitionBuilder:
         s.pf_filtered += pf_drop.sum()
         s.stored += store.sum()
         s.stored_collisions += (store & collision).sum()
-        s.episodes += done.sum()
-        s.early_episodes += done.sum() * early
-        s.early_collisions += collision.sum() * early
+        ended, collided = done.sum(), collision.sum()
+        s.episodes += ended
+        s.early_episodes += ended * early
+        s.early_collisions += collided * early
+        s.local_collisions += (collision & ~done).sum()
+        s.repeat_collisions += (self.prev_collision & collision).sum()
 
         self.collision_heading = torch.where(collision, heading, self.collision_heading)
         self.has_collision_heading = (self.has_collision_heading | collision) & ~done

@@ -306,8 +306,10 @@ def test_repeat_share_bounds_by_hand():
     assert low3 == pytest.approx(1 - 53 / 152)  # at K = 3 at least 2/3 of C are local
     assert report.summaries.repeat_share_bounds(replay, 1) is None
     assert report.summaries.repeat_share_bounds({"collision_candidates": 5}, 2) is None
-    few = dict(replay, stored=29000)  # more bridges than the fewest local collisions
-    assert report.summaries.repeat_share_bounds(few, 2)[0] == 0.0
+    few = dict(replay, stored=29800)  # B = 200: more bridges than the fewest local collisions
+    assert report.summaries.repeat_share_bounds(few, 2) == pytest.approx((0.0, 1 - 200 / 228))
+    exact = dict(replay, local_collisions=120, repeat_share=0.55)  # counted by newer runs
+    assert report.summaries.repeat_share_bounds(exact, 2) == (0.55, 0.55)
 
 
 def test_replay_table_shows_episode_counters_where_every_run_has_them(tmp_path):

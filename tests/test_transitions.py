@@ -120,6 +120,9 @@ def test_statistics_equal_hand_counts():
         "early_episodes": 2,
         "early_collisions": 5,
         "early_collisions_per_episode": 2.5,
+        "local_collisions": 5,
+        "repeat_collisions": 2,
+        "repeat_share": 0.4,
     }
     assert all(type(v) in (int, float) for v in stats.values())
 
@@ -135,6 +138,19 @@ def test_early_window_counts_stop_after_early_steps():
     assert stats["episodes"] == EARLY_STEPS + 2
     assert stats["early_episodes"] == stats["early_collisions"] == EARLY_STEPS
     assert stats["early_collisions_per_episode"] == 1.0
+    assert (
+        stats["local_collisions"] == stats["repeat_collisions"] == 0
+    )  # each one ended its episode
+
+
+def test_repeat_collisions_count_only_a_local_collision_then_a_collision():
+    # K = 3: local, repeat (local), budget-ending; then a local one truncated at a boundary
+    events = [COLL, COLL, COLL, FREE, COLL, COLL]
+    dones = [False, False, True, False, True, False]
+    _, _, b = run(events, dones=dones)
+    stats = b.stats.to_dict()
+    assert (stats["local_collisions"], stats["repeat_collisions"]) == (3, 2)
+    assert stats["repeat_share"] == pytest.approx(2 / 3)
 
 
 def test_state_without_episode_counters_loads_as_zero():
@@ -142,7 +158,7 @@ def test_state_without_episode_counters_loads_as_zero():
     no, yes = torch.tensor([False]), torch.tensor([True])
     b.step(no, yes, torch.tensor([0.0]), no)
     state = b.state_dict()
-    for key in ("episodes", "early_episodes", "early_collisions"):
+    for key in ("episodes", "early_episodes", "early_collisions", "local_collisions"):
         del state["stats"][key]
     restored = TransitionBuilder(1, "cpu")
     restored.load_state_dict(state)

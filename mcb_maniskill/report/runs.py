@@ -49,6 +49,8 @@ OPTIONAL_REPLAY_KEYS = (
     "pf_filtered",
     "episodes",
     "early_collisions_per_episode",
+    "local_collisions",
+    "repeat_share",
 )
 """Counters read where a ``replay_stats.json`` has them (older runs lack the episode ones)."""
 _SR_EPS = 1e-9  # SR values are ratios of small integers; absorb float round-off

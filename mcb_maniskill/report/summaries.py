@@ -88,24 +88,29 @@ class ReplaySummary:
 
 
 def repeat_share_bounds(replay: dict[str, float], budget: int) -> tuple[float, float] | None:
-    """Bounds on the share of local collisions (those that leave budget) that are followed at
-    once by another collision, from a run's replay counters; None for K = 1 or without the
-    counters.
+    """The share of local collisions (those after which the episode goes on) that are followed
+    at once by another collision, as ``(low, high)``; None for K = 1 or without the counters.
 
-    A local collision followed by a collision-free step in its episode is the only kind of
-    transition dropped as a bridge, so the dropped bridges B = transitions - stored -
-    pf_filtered count the local collisions *not* followed at once by another. Each episode
-    has at most one budget-ending collision among its at most K, so the local collisions
-    L of the C candidates lie in [C (K - 1) / K, C], and the share 1 - B / L lies between
-    1 - B / (C (K - 1) / K) (floored at 0) and 1 - B / C.
+    Runs with the ``repeat_share`` counter give it exactly (low = high). For older runs it is
+    bounded from the dropped bridges B = transitions - stored - pf_filtered: a local
+    collision followed by a collision-free step of its episode is the only transition
+    dropped as a bridge. Each episode has at most one budget-ending collision among its at
+    most K, so the local collisions L of the C candidates lie in [C (K - 1) / K, C], and the
+    share 1 - B / L in [1 - B / (C (K - 1) / K), 1 - B / C]. The lower end is approximate: a
+    local collision on a truncated step (timeout, evaluation boundary) is neither a bridge
+    nor followed by a collision.
     """
+    if budget < 2:
+        return None
+    if replay.get("local_collisions", 0.0) > 0 and "repeat_share" in replay:
+        return replay["repeat_share"], replay["repeat_share"]
     needed = ("collision_candidates", "transitions", "stored", "pf_filtered")
     candidates = replay.get("collision_candidates", 0.0)
-    if budget < 2 or candidates <= 0 or any(k not in replay for k in needed):
+    if candidates <= 0 or any(k not in replay for k in needed):
         return None
     bridges = replay["transitions"] - replay["stored"] - replay["pf_filtered"]
     fewest_local = candidates * (budget - 1) / budget
-    return max(0.0, 1.0 - bridges / fewest_local), 1.0 - bridges / candidates
+    return max(0.0, 1.0 - bridges / fewest_local), max(0.0, 1.0 - bridges / candidates)
 
 
 def final_metrics(runs: Sequence[Run]) -> list[FinalMetrics]:
