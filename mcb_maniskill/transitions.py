@@ -16,7 +16,9 @@ from torch import Tensor
 
 EARLY_STEPS = 5_000
 """Env steps (summed over envs) of the early window in which :class:`ReplayStats` also counts
-episodes and collisions: how a budget shapes the data while the policy is still poor."""
+episodes and collisions: how a budget shapes the data while the policy is still poor. Where
+``eval_every`` and ``num_envs`` divide it (the protocols' settings), every episode of the
+window ends inside it, at an evaluation boundary at the latest."""
 
 
 def _ratio(num: int, den: int) -> float:

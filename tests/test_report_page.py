@@ -50,7 +50,12 @@ def test_overview_rows_per_condition_method_and_family(sweep):
 
 def test_robots_table_keeps_settings_run_with_several_robots(sweep, tmp_path):
     conditions = report.load_conditions(sweep)
-    assert {row[0] for row in robots_table(conditions).rows} == {c.name for c in conditions}
+    table = robots_table(conditions)
+    assert {(row[0], row[1]) for row in table.rows} == {
+        (f"{TRAIN}_slide", "turtlebot2"),
+        (f"{TRAIN}_slide_robot=go2", "go2"),
+    }
+    assert table.columns[1].key == "robot"
     hard = tmp_path / "hard"
     write_run(hard, "scr", 0, 1, None, (0.1, 0.3, 0.5, 0.7, 0.9), env_id="MCBNavHard-v0")
     with_hard = report.load_conditions(sweep.parent)  # the hard pair has one robot only
@@ -76,9 +81,18 @@ def test_refresh_page_replaces_only_the_marked_blocks(tmp_path):
     assert page.read_text() == (
         "intro\n<!-- report:claims -->\n| new |\n<!-- /report:claims -->\nprose stays\n"
     )
-    page.write_text("<!-- report:nosuch -->\n<!-- /report:nosuch -->\n")
-    with pytest.raises(report.ReportError, match="unknown generated blocks .'nosuch'."):
+    page.write_text("<!-- report:no_such -->\n<!-- /report:no_such -->\n")
+    with pytest.raises(report.ReportError, match="unknown generated blocks .'no_such'."):
         refresh_page(page, {"claims": ""})
+    # a mistyped closing marker must not swallow the prose up to the next block's end
+    broken = (
+        "<!-- report:claims -->\nold\n<!-- /report:claim -->\nprose\n"
+        "<!-- report:overview -->\nold\n<!-- /report:overview -->\n"
+    )
+    page.write_text(broken)
+    with pytest.raises(report.ReportError, match="2 report markers are not a matched"):
+        refresh_page(page, {"claims": "new", "overview": "new"})
+    assert page.read_text() == broken
     with pytest.raises(report.ReportError, match="does not exist"):
         refresh_page(tmp_path / "missing.md", {})
 

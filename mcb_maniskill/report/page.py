@@ -22,15 +22,18 @@ import re
 from collections.abc import Sequence
 from pathlib import Path
 
-from ..config import TrainConfig
 from .claims import ClaimRow, claims_table
 from .conditions import Condition
-from .runs import ReportError
+from .runs import THRESHOLDS, ReportError
 from .stats import EARLY_AUC, FINAL_SR, MEASURES, STEPS_MEASURES, common_horizon, estimates
 from .summaries import replay_summary
 from .tables import Cell, Column, Table, replay_table
 
-_BLOCK = re.compile(r"(<!-- report:([a-z]+) -->\n)(.*?)(<!-- /report:\2 -->)", re.DOTALL)
+_MARKER = re.compile(r"<!-- /?report:")
+_BLOCK = re.compile(
+    r"(<!-- report:([\w-]+) -->\n)((?:(?!<!-- /?report:).)*?)(<!-- /report:\2 -->)", re.DOTALL
+)
+"""A block: its opening marker, content without any marker, and its closing marker."""
 
 
 def overview_table(conditions: Sequence[Condition]) -> Table:
@@ -43,7 +46,7 @@ def overview_table(conditions: Sequence[Condition]) -> Table:
         Column("runs", "Runs"),
         Column("horizon", "Horizon H", 0),
         *(Column(m.key, f"{m.label[0].upper()}{m.label[1:]} [95 % CI]", 0) for m in STEPS_MEASURES),
-        Column("censored", "Censored (50 / 70 / 80 %)"),
+        Column("censored", f"Censored ({' / '.join(f'{t:.0%}' for t in THRESHOLDS)})"),
         Column(FINAL_SR.key, "Final SR [95 % CI]", 3),
         Column(EARLY_AUC.key, "Early-window AUC [95 % CI]", 3),
     )
@@ -79,17 +82,19 @@ def overview_table(conditions: Sequence[Condition]) -> Table:
 
 def robots_table(conditions: Sequence[Condition]) -> Table:
     """:func:`overview_table` of the conditions whose setting was run with several robots."""
-    default = TrainConfig.robot
 
     def without_robot(c: Condition) -> str:
         return json.dumps({k: v for k, v in c.setting.items() if k != "robot"}, sort_keys=True)
 
     robots: dict[str, set[str]] = {}
     for c in conditions:
-        robots.setdefault(without_robot(c), set()).add(str(c.setting.get("robot", default)))
+        robots.setdefault(without_robot(c), set()).add(c.setting["robot"])
     several = [c for c in conditions if len(robots[without_robot(c)]) > 1]
+    robot_of = {c.name: c.setting["robot"] for c in several}
     table = overview_table(several)
-    return Table("robots", "Per robot", table.columns, table.rows, table.notes)
+    cols = (table.columns[0], Column("robot", "Robot"), *table.columns[1:])
+    rows = [(row[0], robot_of[str(row[0])], *row[1:]) for row in table.rows]
+    return Table("robots", "Per robot", cols, rows, table.notes)
 
 
 def mechanism_table(conditions: Sequence[Condition]) -> Table:
@@ -123,9 +128,15 @@ def refresh_page(page: Path, blocks: dict[str, str]) -> list[str]:
     if not page.is_file():
         raise ReportError(f"page {page} does not exist")
     text = page.read_text()
-    unknown = sorted({m.group(2) for m in _BLOCK.finditer(text)} - set(blocks))
+    found = list(_BLOCK.finditer(text))
+    unknown = sorted({m.group(2) for m in found} - set(blocks))
     if unknown:
         raise ReportError(f"{page}: unknown generated blocks {unknown}; known: {sorted(blocks)}")
-    replaced = [m.group(2) for m in _BLOCK.finditer(text)]
+    stray = len(_MARKER.findall(text)) - 2 * len(found)
+    if stray:
+        raise ReportError(
+            f"{page}: {stray} report markers are not a matched <!-- report:NAME --> / "
+            "<!-- /report:NAME --> pair; fix them, nothing was written"
+        )
     page.write_text(_BLOCK.sub(lambda m: f"{m.group(1)}{blocks[m.group(2)]}\n{m.group(4)}", text))
-    return replaced
+    return [m.group(2) for m in found]

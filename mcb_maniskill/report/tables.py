@@ -13,6 +13,7 @@ from collections.abc import Sequence
 from dataclasses import dataclass
 from pathlib import Path
 
+from ..transitions import EARLY_STEPS as EARLY
 from .runs import METRICS, REPLAY_KEYS, Run, by_method, env_ids
 from .stats import (
     EARLY_AUC,
@@ -196,7 +197,7 @@ def replay_table(rows: Sequence[ReplaySummary]) -> Table:
         Column("pf_filtered_ratio_pct", "PF-filtered ratio (%)"),
         Column("stored_collision_ratio_pct", "Stored collision ratio (%)"),
         Column("episodes", "Training episodes", 0),
-        Column("early_collisions_per_episode", "Collisions per episode, first 5,000 steps"),
+        Column("early_collisions_per_episode", f"Collisions per episode, first {EARLY:,} steps"),
         Column("repeat_share_low_pct", "Local collisions followed at once by another, low (%)", 0),
         Column("repeat_share_high_pct", "… high (%)", 0),
     )
@@ -217,9 +218,10 @@ def replay_table(rows: Sequence[ReplaySummary]) -> Table:
         )
     notes = (
         "Collisions per episode count the collision steps and the episodes ended within the "
-        "first 5,000 env steps; — where a run's replay_stats.json predates these counters. "
-        "The share of local collisions (those that leave budget) followed at once by another "
-        "collision is bounded from the dropped bridge transitions; it is undefined for K = 1 "
+        f"first {EARLY:,} env steps; — where a run's replay_stats.json predates these "
+        "counters. The share of local collisions (those after which the episode goes on) "
+        "followed at once by another collision is counted by newer runs (low = high) and "
+        "bounded from the dropped bridge transitions for older ones; it is undefined for K = 1 "
         "(`mcb_maniskill.report.summaries.repeat_share_bounds`)."
     )
     title = "Replay-level collision statistics (mean over seeds)"

@@ -14,7 +14,6 @@ import os
 from collections.abc import Callable, Sequence
 from pathlib import Path
 
-from ..config import TrainConfig
 from .claims import evaluate_claims, write_claims
 from .conditions import CONTACT_FIELD, NAMED_FIELDS, Condition, load_conditions, single_condition
 from .figures import plot_k_ablation, plot_learning_curves, plot_steps_to_threshold
@@ -138,7 +137,7 @@ def conditions_table(conditions: Sequence[Condition], reports: Sequence[Path], b
         setting = condition.setting
         lines.append(
             f"| [{condition.name}]({link}) | {condition.train_env} | "
-            f"{setting.get('contact_model')} | {setting.get('robot', TrainConfig.robot)} | "
+            f"{setting.get('contact_model')} | {setting['robot']} | "
             f"{len(condition.runs)} | {_methods(condition)} | {len(condition.shared)} |"
         )
     return "\n".join(lines)
