@@ -495,7 +495,10 @@ class MCBNavHardEnv(MCBNavEnv):
       random policy collides 0.0734 times per step here and 0.0813 on
       ``MCBNavHardUnseen-v0``, against 0.0420 and 0.0421 on ``MCBNav-v0`` and
       ``MCBNavUnseen-v0`` (1.75x and 1.93x: short of the 2x aimed for);
-    - the SCR pilot on this pair is in docs/results.md.
+    - ``python scripts/train.py env_id=MCBNavHard-v0 method=scr seed=S total_steps=50000``:
+      SCR first reaches 80 % SR on this family at 37,500 / 50,000 / 45,000 steps for seeds
+      0 / 1 / 2, against 12,500-15,000 on ``MCBNav-v0`` (aim: 25,000-40,000; hence
+      50,000-step runs on this pair). The pilot is in docs/results.md.
     """
 
     LAYOUT_FAMILY = "hard"
