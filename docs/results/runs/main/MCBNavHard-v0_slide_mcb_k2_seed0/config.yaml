@@ -7,7 +7,7 @@ pf_tau_deg: null
 num_envs: 1
 sim_backend: physx_cpu
 device: cpu
-total_steps: 40000
+total_steps: 50000
 eval_every: 2500
 eval_episodes: 50
 eval_layouts: 1
