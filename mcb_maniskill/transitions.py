@@ -149,12 +149,12 @@ class TransitionBuilder:
 
         s = self.stats
         early = s.transitions < EARLY_STEPS  # 0-d bool tensor: no host sync
+        ended, collided = done.sum(), collision.sum()
         s.transitions += self.num_envs
-        s.candidates += collision.sum()
+        s.candidates += collided
         s.pf_filtered += pf_drop.sum()
         s.stored += store.sum()
         s.stored_collisions += (store & collision).sum()
-        ended, collided = done.sum(), collision.sum()
         s.episodes += ended
         s.early_episodes += ended * early
         s.early_collisions += collided * early
