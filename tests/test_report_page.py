@@ -8,7 +8,13 @@ import pytest
 from test_report import ROOT, TRAIN, UNSEEN, write_run
 
 from mcb_maniskill import report
-from mcb_maniskill.report.page import mechanism_table, overview_table, refresh_page, robots_table
+from mcb_maniskill.report.page import (
+    ablation_table,
+    mechanism_table,
+    overview_table,
+    refresh_page,
+    robots_table,
+)
 
 ROBOT_LINE = "robot: go2\n"
 
@@ -70,6 +76,19 @@ def test_mechanism_table_names_the_condition_of_each_row(sweep):
         (f"{TRAIN}_slide", 2),
         (f"{TRAIN}_slide_robot=go2", 1),
     ]
+
+
+def test_ablation_table_ranks_conditions_by_early_auc_gain(sweep):
+    for seed in (0, 1):  # under stall, MCB-K2 starts slower than the shared SCR runs
+        sr = (0.1, 0.1, 0.7, 0.8, 0.9)
+        write_run(sweep / f"stall_k2{seed}", "mcb_k2", seed, 2, None, sr, contact_model="stall")
+    rows = ablation_table(report.load_conditions(sweep)).rows
+    assert [r[0] for r in rows] == [f"{TRAIN}_slide", f"{TRAIN}_stall"]  # go2 has no MCB-K2
+    slide, stall = rows
+    assert slide[1] == 2 and slide[2] == 5000
+    assert slide[3].estimate == pytest.approx(15.0)  # (0.35 - 0.20) over evaluations <= 2000
+    assert stall[3].estimate == pytest.approx(-10.0)
+    assert stall[4].estimate == 0.0  # P(higher): every stall seed is below every SCR seed
 
 
 def test_refresh_page_replaces_only_the_marked_blocks(tmp_path):

@@ -10,7 +10,9 @@ lies between them with the block of that name from :func:`page_blocks`:
   SR and the early-window AUC with their intervals;
 - ``robots``: the overview's rows of the conditions that differ only in the robot, for
   settings that were run with more than one robot;
-- ``mechanism``: the replay statistics of every condition (:func:`~.tables.replay_table`).
+- ``mechanism``: the replay statistics of every condition (:func:`~.tables.replay_table`);
+- ``ablation``: MCB-K2's early-window AUC gain over SCR on the training family of every
+  condition, largest first: the budget and filter ablations run in the first row's condition.
 
 The prose around the blocks is the page author's; only the blocks regenerate.
 """
@@ -24,8 +26,17 @@ from pathlib import Path
 
 from .claims import ClaimRow, claims_table
 from .conditions import Condition
-from .runs import THRESHOLDS, ReportError
-from .stats import EARLY_AUC, FINAL_SR, MEASURES, STEPS_MEASURES, common_horizon, estimates
+from .runs import BASELINE, THRESHOLDS, ReportError
+from .stats import (
+    EARLY_AUC,
+    EARLY_FRACTION,
+    FINAL_SR,
+    MEASURES,
+    STEPS_MEASURES,
+    Samples,
+    common_horizon,
+    estimates,
+)
 from .summaries import replay_summary
 from .tables import Cell, Column, Table, replay_table
 
@@ -108,6 +119,38 @@ def mechanism_table(conditions: Sequence[Condition]) -> Table:
     return Table("mechanism", template.title, cols, rows, template.notes)
 
 
+ABLATION_METHOD = "MCB-K2"
+"""The method whose early-window gain over SCR picks the ablations' condition."""
+
+
+def ablation_table(conditions: Sequence[Condition]) -> Table:
+    """Per condition with MCB-K2 and SCR runs, MCB-K2's early-window AUC gain over SCR on the
+    training family, sorted by the gain's estimate, largest first."""
+    cols = (
+        Column("condition", "Condition"),
+        Column("seeds", "Seeds (fewer of the two)"),
+        Column("horizon", "Horizon H", 0),
+        Column("gain_pp", "Early-window AUC gain (pp) [95 % CI]", 1),
+        Column("p_higher", "P(higher than SCR) [95 % CI]", 2),
+    )
+    rows: list[tuple[Cell, ...]] = []
+    for condition in conditions:
+        samples = Samples.of(condition.runs, condition.train_env)
+        c = samples.comparison(EARLY_AUC, ABLATION_METHOD, BASELINE)
+        if c is not None:
+            rows.append(
+                (condition.name, c.seeds, samples.horizon, c.effect.scaled(100.0), c.improvement)
+            )
+    rows.sort(key=lambda row: -row[3].estimate)  # type: ignore[union-attr]
+    notes = (
+        f"{ABLATION_METHOD}'s mean SR over the training family's evaluations in "
+        f"(0, {EARLY_FRACTION:g} H] minus SCR's, in percentage points, with 95 % percentile "
+        "bootstrap intervals over seeds. The budget and filter ablations run in the first "
+        "row's condition."
+    )
+    return Table("ablation", "Where the budget helps most early on", cols, rows, notes)
+
+
 def page_blocks(
     conditions: Sequence[Condition], claims: Sequence[ClaimRow], conditions_md: str
 ) -> dict[str, str]:
@@ -119,6 +162,7 @@ def page_blocks(
         "overview": overview_table(conditions).to_markdown(),
         "robots": robots_table(conditions).to_markdown(),
         "mechanism": mechanism_table(conditions).to_markdown(),
+        "ablation": ablation_table(conditions).to_markdown(),
     }
 
 
