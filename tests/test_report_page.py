@@ -79,16 +79,20 @@ def test_mechanism_table_names_the_condition_of_each_row(sweep):
 
 
 def test_ablation_table_ranks_conditions_by_early_auc_gain(sweep):
-    for seed in (0, 1):  # under stall, MCB-K2 starts slower than the shared SCR runs
-        sr = (0.1, 0.1, 0.7, 0.8, 0.9)
+    for seed in (0, 1):  # under stall, MCB-K2 starts faster than the shared SCR runs
+        sr = (0.4, 0.8, 0.8, 0.8, 0.9)
         write_run(sweep / f"stall_k2{seed}", "mcb_k2", seed, 2, None, sr, contact_model="stall")
+    short = sweep / "stall_k5"  # a shorter ablation run: 3,000 steps
+    write_run(short, "custom", 0, 5, None, (0.0,) * 5, contact_model="stall", total_steps=3000)
+    lines = (short / "eval.csv").read_text().splitlines()
+    (short / "eval.csv").write_text("\n".join(lines[:7]) + "\n")
     rows = ablation_table(report.load_conditions(sweep)).rows
-    assert [r[0] for r in rows] == [f"{TRAIN}_slide", f"{TRAIN}_stall"]  # go2 has no MCB-K2
-    slide, stall = rows
+    assert [r[0] for r in rows] == [f"{TRAIN}_stall", f"{TRAIN}_slide"]  # go2 has no MCB-K2
+    stall, slide = rows
     assert slide[1] == 2 and slide[2] == 5000
     assert slide[3].estimate == pytest.approx(15.0)  # (0.35 - 0.20) over evaluations <= 2000
-    assert stall[3].estimate == pytest.approx(-10.0)
-    assert stall[4].estimate == 0.0  # P(higher): every stall seed is below every SCR seed
+    assert stall[3].estimate == pytest.approx(40.0)  # H = 5000: the short K = 5 run takes no part
+    assert stall[4].estimate == 1.0  # P(higher): every stall seed is above every SCR seed
 
 
 def test_refresh_page_replaces_only_the_marked_blocks(tmp_path):

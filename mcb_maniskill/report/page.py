@@ -12,7 +12,7 @@ lies between them with the block of that name from :func:`page_blocks`:
   settings that were run with more than one robot;
 - ``mechanism``: the replay statistics of every condition (:func:`~.tables.replay_table`);
 - ``ablation``: MCB-K2's early-window AUC gain over SCR on the training family of every
-  condition, largest first: the budget and filter ablations run in the first row's condition.
+  condition, largest first (the ranking that picks the ablations' condition).
 
 The prose around the blocks is the page author's; only the blocks regenerate.
 """
@@ -33,6 +33,7 @@ from .stats import (
     FINAL_SR,
     MEASURES,
     STEPS_MEASURES,
+    Comparison,
     Samples,
     common_horizon,
     estimates,
@@ -124,8 +125,9 @@ ABLATION_METHOD = "MCB-K2"
 
 
 def ablation_table(conditions: Sequence[Condition]) -> Table:
-    """Per condition with MCB-K2 and SCR runs, MCB-K2's early-window AUC gain over SCR on the
-    training family, sorted by the gain's estimate, largest first."""
+    """Per condition with MCB-K2 and SCR runs on its training family, MCB-K2's early-window
+    AUC gain over SCR there, largest estimate first. Only those two methods' runs set the
+    horizon, so that ablation runs added to a condition leave its gain as it was."""
     cols = (
         Column("condition", "Condition"),
         Column("seeds", "Seeds (fewer of the two)"),
@@ -133,20 +135,29 @@ def ablation_table(conditions: Sequence[Condition]) -> Table:
         Column("gain_pp", "Early-window AUC gain (pp) [95 % CI]", 1),
         Column("p_higher", "P(higher than SCR) [95 % CI]", 2),
     )
-    rows: list[tuple[Cell, ...]] = []
+    found: list[tuple[str, int, Comparison]] = []
     for condition in conditions:
-        samples = Samples.of(condition.runs, condition.train_env)
-        c = samples.comparison(EARLY_AUC, ABLATION_METHOD, BASELINE)
-        if c is not None:
-            rows.append(
-                (condition.name, c.seeds, samples.horizon, c.effect.scaled(100.0), c.improvement)
-            )
-    rows.sort(key=lambda row: -row[3].estimate)  # type: ignore[union-attr]
+        env_id = condition.train_env
+        pair = [
+            r
+            for r in condition.runs
+            if r.method in (ABLATION_METHOD, BASELINE) and env_id in r.curves
+        ]
+        if not pair:
+            continue
+        samples = Samples.of(pair, env_id)
+        if c := samples.comparison(EARLY_AUC, ABLATION_METHOD, BASELINE):
+            found.append((condition.name, samples.horizon, c))
+    found.sort(key=lambda f: -f[2].effect.estimate)
+    rows: list[tuple[Cell, ...]] = [
+        (name, c.seeds, horizon, c.effect.scaled(100.0), c.improvement)
+        for name, horizon, c in found
+    ]
     notes = (
         f"{ABLATION_METHOD}'s mean SR over the training family's evaluations in "
         f"(0, {EARLY_FRACTION:g} H] minus SCR's, in percentage points, with 95 % percentile "
-        "bootstrap intervals over seeds. The budget and filter ablations run in the first "
-        "row's condition."
+        "bootstrap intervals over seeds; H counts the runs of these two methods only. Largest "
+        "estimate first."
     )
     return Table("ablation", "Where the budget helps most early on", cols, rows, notes)
 
