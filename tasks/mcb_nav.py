@@ -497,8 +497,8 @@ class MCBNavHardEnv(MCBNavEnv):
       ``MCBNavUnseen-v0`` (1.75x and 1.93x: short of the 2x aimed for);
     - ``python scripts/train.py env_id=MCBNavHard-v0 method=scr seed=S total_steps=50000``:
       SCR first reaches 80 % SR on this family at 37,500 / 50,000 / 45,000 steps for seeds
-      0 / 1 / 2, against 12,500-15,000 on ``MCBNav-v0`` (aim: 25,000-40,000; hence
-      50,000-step runs on this pair). The pilot is in docs/results.md.
+      0 / 1 / 2, against 10,000-17,500 on ``MCBNav-v0`` (seeds 0-9; aim: 25,000-40,000;
+      hence 50,000-step runs on this pair). The pilot is in docs/results.md.
     """
 
     LAYOUT_FAMILY = "hard"
