@@ -112,26 +112,6 @@ class EpisodeScene:
     lidar_height: float
 
 
-def send_episode(
-    rec: rr.RecordingStream,
-    scene: EpisodeScene,
-    steps: np.ndarray,
-    ranges: np.ndarray,
-    flags: np.ndarray,
-) -> None:
-    """Send one whole episode to ``rec``: the static scene, the per-step columns and the events.
-
-    Args:
-        steps: ``[T, 11]`` rows ``t, sim_time, x, y, yaw, action[0], action[1], v, w, reward,
-            collision_count``.
-        ranges: ``[T, m]`` LiDAR ranges [m].
-        flags: ``[T, 6]`` bools ``collision, local_termination, budget_exhausted, success,
-            timeout, reset``.
-    """
-    _send_static(rec, scene)
-    _send_steps(rec, scene, steps, ranges, flags)
-
-
 def _send_static(rec: rr.RecordingStream, scene: EpisodeScene) -> None:
     """Obstacles, goal, robot footprint: logged once, static."""
     rec.log("world", rr.ViewCoordinates.RIGHT_HAND_Z_UP, static=True)
@@ -155,14 +135,25 @@ def _send_static(rec: rr.RecordingStream, scene: EpisodeScene) -> None:
     )
 
 
-def _send_steps(
+def send_episode(
     rec: rr.RecordingStream,
     scene: EpisodeScene,
     steps: np.ndarray,
     ranges: np.ndarray,
     flags: np.ndarray,
 ) -> None:
-    """Per-step data with ``send_columns``; the trail as static data of the whole path."""
+    """Send one whole episode to ``rec``: the static scene, the per-step columns and the events.
+
+    Per-step data goes with ``send_columns``; the trail is static data of the whole path.
+
+    Args:
+        steps: ``[T, 11]`` rows ``t, sim_time, x, y, yaw, action[0], action[1], v, w, reward,
+            collision_count``.
+        ranges: ``[T, m]`` LiDAR ranges [m].
+        flags: ``[T, 6]`` bools ``collision, local_termination, budget_exhausted, success,
+            timeout, reset``.
+    """
+    _send_static(rec, scene)
     t, sim_time = steps[:, 0].astype(np.int64), steps[:, 1]
     x, y, yaw = steps[:, 2], steps[:, 3], steps[:, 4]
     n_steps, n_beams = ranges.shape
