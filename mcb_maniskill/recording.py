@@ -18,7 +18,7 @@ Layout: a sequence of obstacles (arena walls included), each an :class:`Obstacle
 vertices in metres, counter-clockwise, extruded from z = 0 to ``height``.
 
 ``log_step`` only buffers numpy values; ``close`` opens the rerun stream and sends everything at
-once (:func:`~mcb_maniskill.rerun_entities.send_episode`, which lists the entities): a 200-step,
+once (:mod:`~mcb_maniskill.rerun_entities` lists the entities): a 200-step,
 180-beam episode takes 15-50 ms, several times less than a ``log()`` per step. The file is
 written under a temporary ``.part`` name next to ``path`` and renamed when complete, so a killed
 process never leaves a truncated file under the final name. Each episode gets its own

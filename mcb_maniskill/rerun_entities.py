@@ -1,8 +1,9 @@
 """What an episode recording holds: its rerun entities, their colours, the default blueprint.
 
-:class:`~mcb_maniskill.recording.EpisodeRecorder` buffers an episode; :func:`send_episode`
-turns the buffered arrays into rerun data (static data with ``log(static=True)``, per-step
-data with ``send_columns``).
+Obstacles (:class:`ObstaclePrisms`) become meshes (:func:`obstacle_mesh`), and
+:func:`send_episode` turns the arrays that :class:`~mcb_maniskill.recording.EpisodeRecorder`
+buffered into rerun data (static data with ``log(static=True)``, per-step data with
+``send_columns``). Its input is trusted: the recorder has checked the shapes.
 
 Entities (z up, metres):
 
@@ -19,8 +20,8 @@ Entities (z up, metres):
 - ``events``: TextLog rows at their steps for collisions (local termination or budget
   exhausted), success, timeout and reset.
 
-A default blueprint (3-D view, time-series plots, event log) is stored in the file, so
-``rerun FILE.rrd`` opens ready to read.
+:func:`default_blueprint` (3-D view, time-series plots, event log) is the layout the recorder
+stores in each file.
 """
 
 from __future__ import annotations
@@ -95,12 +96,14 @@ def default_blueprint() -> rrb.Blueprint:
     )
 
 
-@dataclass(frozen=True)
+@dataclass(frozen=True, eq=False)
 class EpisodeScene:
     """The static part of an episode: obstacle meshes, goal, footprint and LiDAR geometry.
 
-    ``robot_outline`` is a closed ``[P, 2]`` body-frame outline [m], ``goal`` ``[2]`` [m],
-    ``beam_angles`` ``[m]`` body-frame angles [rad]; ``lidar_height`` is the drawn scan plane's z.
+    ``meshes`` holds one :func:`obstacle_mesh` per obstacle; ``robot_outline`` is a closed
+    ``[P, 2]`` body-frame outline [m]; ``goal`` ``[2]`` and ``goal_radius`` [m] the goal
+    circle; ``beam_angles`` ``[m]`` body-frame angles [rad]; ranges at or beyond
+    ``max_range`` [m] count as no hit; ``lidar_height`` is the drawn scan plane's z [m].
     """
 
     meshes: list[rr.Mesh3D]

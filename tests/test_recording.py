@@ -12,7 +12,8 @@ import pytest
 from rerun.chunk import RrdReader
 
 from agents import DiskFootprint
-from mcb_maniskill.recording import EpisodeRecorder, ObstaclePrisms
+from mcb_maniskill.recording import EpisodeRecorder
+from mcb_maniskill.rerun_entities import ObstaclePrisms
 
 N_STEPS = 30
 N_BEAMS = 16
