@@ -491,10 +491,10 @@ class MCBNavHardEnv(MCBNavEnv):
     **Success Conditions:** as ``MCBNav-v0``.
 
     **Calibration** (CPU, 2026-12-16):
-    - ``python scripts/random_collisions.py --layouts 5 --steps 2000``: a uniformly
-      random policy collides 0.0734 times per step here and 0.0813 on
-      ``MCBNavHardUnseen-v0``, against 0.0420 and 0.0421 on ``MCBNav-v0`` and
-      ``MCBNavUnseen-v0`` (1.75x and 1.93x: short of the 2x aimed for);
+    - ``python scripts/random_collisions.py --layouts 20 --steps 2000``: a uniformly
+      random policy collides 0.0695 times per step here and 0.0832 on
+      ``MCBNavHardUnseen-v0``, against 0.0423 and 0.0406 on ``MCBNav-v0`` and
+      ``MCBNavUnseen-v0`` (1.64x and 2.05x: this family is short of the 2x aimed for);
     - ``python scripts/train.py env_id=MCBNavHard-v0 method=scr seed=S total_steps=50000``:
       SCR first reaches 80 % SR on this family at 37,500 / 50,000 / 45,000 steps for seeds
       0 / 1 / 2, against 10,000-17,500 on ``MCBNav-v0`` (seeds 0-9; aim: 25,000-40,000;
