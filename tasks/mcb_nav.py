@@ -496,9 +496,10 @@ class MCBNavHardEnv(MCBNavEnv):
       ``MCBNavHardUnseen-v0``, against 0.0423 and 0.0406 on ``MCBNav-v0`` and
       ``MCBNavUnseen-v0`` (1.64x and 2.05x: this family is short of the 2x aimed for);
     - ``python scripts/train.py env_id=MCBNavHard-v0 method=scr seed=S total_steps=50000``:
-      SCR first reaches 80 % SR on this family at 37,500 / 50,000 / 45,000 steps for seeds
-      0 / 1 / 2, against 10,000-17,500 on ``MCBNav-v0`` (seeds 0-9; aim: 25,000-40,000;
-      hence 50,000-step runs on this pair). The pilot is in docs/results.md.
+      SCR first reaches 80 % SR on this family at 25,000-50,000 steps (40,000 on average)
+      for seeds 0-4 and 6, and seed 5 not within 50,000, against 10,000-17,500 on
+      ``MCBNav-v0`` (seeds 0-9; aim: 25,000-40,000; hence 50,000-step runs on this pair).
+      The runs are in docs/results.md.
     """
 
     LAYOUT_FAMILY = "hard"
