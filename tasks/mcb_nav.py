@@ -496,8 +496,8 @@ class MCBNavHardEnv(MCBNavEnv):
       ``MCBNavHardUnseen-v0``, against 0.0423 and 0.0406 on ``MCBNav-v0`` and
       ``MCBNavUnseen-v0`` (1.64x and 2.05x: this family is short of the 2x aimed for);
     - ``python scripts/train.py env_id=MCBNavHard-v0 method=scr seed=S total_steps=50000``:
-      SCR first reaches 80 % SR on this family at 25,000-50,000 steps (40,000 on average)
-      for seeds 0-4 and 6, and seed 5 not within 50,000, against 10,000-17,500 on
+      SCR first reaches 80 % SR on this family at 25,000-50,000 steps (39,700 on average)
+      for 8 of seeds 0-9, and seeds 5 and 8 not within 50,000, against 10,000-17,500 on
       ``MCBNav-v0`` (seeds 0-9; aim: 25,000-40,000; hence 50,000-step runs on this pair).
       The runs are in docs/results.md.
     """
