@@ -271,13 +271,20 @@ class CpuVecEnv(VecEnv):
         info = {k: cat([r["info"][k] for r in results]) for k in INFO_KEYS}
         return StepResult(**fields, info=info)
 
+    close_timeout_s = 10.0
+    """How long :meth:`close` waits for a worker to exit before it terminates it."""
+
     def close(self) -> None:
         if self._local is not None:
             self._local.env.close()
         for conn, proc in zip(self._conns, self._procs, strict=True):
             if proc.is_alive():
                 conn.send(("close", None))
-            proc.join(timeout=10)
+        for proc in self._procs:
+            proc.join(timeout=self.close_timeout_s)
+            if proc.is_alive():  # slow to exit, e.g. on a loaded machine: no worker outlives close
+                proc.terminate()
+                proc.join()
 
 
 def make_vec_env(

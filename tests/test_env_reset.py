@@ -1,13 +1,16 @@
-"""Seeding, layout families, narrow passages, and partial resets of CPU vector envs."""
+"""Seeding, layout families, narrow passages, partial resets and closing of CPU vector envs."""
 
 from __future__ import annotations
+
+import multiprocessing as mp
+import time
 
 import numpy as np
 import pytest
 import torch
 
 from mcb_maniskill.config import ENV_IDS
-from mcb_maniskill.vec_env import make_vec_env
+from mcb_maniskill.vec_env import CpuVecEnv, make_vec_env
 from tasks import MCBNavEnv
 from tasks.geometry import Layout, point_clearance
 from tasks.scenes import FAMILIES
@@ -170,3 +173,15 @@ def test_in_process_env_keeps_the_done_steps_info_after_its_auto_reset():
         assert (result.final_obs - result.obs).abs().max() > 0.1
     finally:
         vec.close()
+
+
+def test_close_terminates_a_worker_that_does_not_exit(monkeypatch):
+    """A worker that ignores the close command (here one that only sleeps) is stopped."""
+    parent, _child = mp.get_context("spawn").Pipe()
+    worker = mp.get_context("spawn").Process(target=time.sleep, args=(60,), daemon=True)
+    worker.start()
+    vec = CpuVecEnv.__new__(CpuVecEnv)  # the worker bookkeeping only, no simulator
+    vec._local, vec._conns, vec._procs = None, [parent], [worker]
+    monkeypatch.setattr(CpuVecEnv, "close_timeout_s", 0.5)
+    vec.close()
+    assert not worker.is_alive() and worker.exitcode is not None
