@@ -199,6 +199,9 @@ def _worker(conn, env_id: str, sim_backend: str, env_kwargs: dict) -> None:
 class CpuVecEnv(VecEnv):
     """``num_envs`` single CPU envs, in worker processes when there is more than one."""
 
+    close_timeout_s = 10.0
+    """How long :meth:`close` waits for a worker to exit before it terminates it."""
+
     def __init__(self, env_id: str, num_envs: int, sim_backend: str, **env_kwargs):
         self.num_envs = num_envs
         self.device = torch.device("cpu")
@@ -270,9 +273,6 @@ class CpuVecEnv(VecEnv):
         fields = {f: cat([r[f] for r in results]) for f in _ARRAY_FIELDS}
         info = {k: cat([r["info"][k] for r in results]) for k in INFO_KEYS}
         return StepResult(**fields, info=info)
-
-    close_timeout_s = 10.0
-    """How long :meth:`close` waits for a worker to exit before it terminates it."""
 
     def close(self) -> None:
         if self._local is not None:

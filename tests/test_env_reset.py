@@ -177,8 +177,9 @@ def test_in_process_env_keeps_the_done_steps_info_after_its_auto_reset():
 
 def test_close_terminates_a_worker_that_does_not_exit(monkeypatch):
     """A worker that ignores the close command (here one that only sleeps) is stopped."""
-    parent, _child = mp.get_context("spawn").Pipe()
-    worker = mp.get_context("spawn").Process(target=time.sleep, args=(60,), daemon=True)
+    ctx = mp.get_context("spawn")
+    parent, _child = ctx.Pipe()
+    worker = ctx.Process(target=time.sleep, args=(60,), daemon=True)
     worker.start()
     vec = CpuVecEnv.__new__(CpuVecEnv)  # the worker bookkeeping only, no simulator
     vec._local, vec._conns, vec._procs = None, [parent], [worker]
