@@ -174,3 +174,27 @@ def test_claims_read_the_runs_compared_at_their_common_horizon():
     assert (steps.censored, steps.verdict) == (2, INCONCLUSIVE)
     k50_row = rows["MCB-K50 ends with a lower SR than SCR, training family (SCR minus it, pp)"]
     assert k50_row.ours == pytest.approx(100 * (0.2 / 3 - 0.4))  # SCR at H = 3000: 0.2, 0, 0
+
+
+def test_the_filter_range_leaves_out_a_budget_with_too_few_seeds():
+    """A one-seed MCB-K10-PF3 run (kept for its replay statistics) does not enter the range
+    over K while K = 2 and 50 have enough seeds on both sides; with one seed everywhere, every
+    K enters and the claim has no verdict."""
+    runs = scr()
+    for s in range(3):
+        for k, final in ((2, 0.9), (50, 0.5)):
+            runs.append(make_run("custom", s, ramp(1, final), budget=k))
+            runs.append(make_run("custom", s, ramp(1, 0.9), budget=k, tau=3.0))
+    runs.append(make_run("custom", 0, ramp(1, 0.6), budget=10))
+    runs.append(make_run("custom", 0, ramp(1, 0.1), budget=10, tau=3.0))
+    claim = (
+        "PF3 narrows the final-SR range over K = {}, training family "
+        "(range without minus with the filter, pp)"
+    )
+    rows = rows_of(runs)
+    assert rows[claim.format("2, 50")].verdict == REPRODUCED
+    assert rows[claim.format("2, 50")].ours == pytest.approx(40.0)
+    assert not any(c.startswith("PF3 narrows") and "10" in c for c in rows)
+    one_seed = [r for r in runs if r.seed == 0]
+    row = rows_of(one_seed)[claim.format("2, 10, 50")]
+    assert row.seeds == 1 and row.verdict == INCONCLUSIVE

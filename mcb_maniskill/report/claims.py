@@ -130,7 +130,8 @@ stored-ratio claim uses each run's counters over its whole training.
 
 *ours*, *ci_low* and *ci_high* are the effect and its interval in % (relative reduction of
 mean steps vs SCR) or percentage points (differences of mean final SR, of SR ranges over the
-K both settings ran), except for the stored-ratio claim, where they are the mean stored
+K both settings ran; where at least two of those K have {MIN_SEEDS_FOR_VERDICT} seeds on both
+sides, over those K only), except for the stored-ratio claim, where they are the mean stored
 collision ratio (%) itself and the effect is 1 % minus it. *seeds* is the fewest seeds of a
 method compared. A claim that a condition has no runs for is left out."""
 
@@ -237,6 +238,19 @@ def budget_claims(condition: Condition) -> Iterator[ClaimRow]:
                 yield _row(text.format(family), condition, "> 0", c.effect, 0.0, c.seeds)
 
 
+def _range_budgets(final: dict[str, np.ndarray], unfiltered: list[int], tau: float) -> list[int]:
+    """The K with final SRs both without and with the filter; where at least two K have
+    :data:`MIN_SEEDS_FOR_VERDICT` seeds on both sides, only those (so that a one-seed run kept
+    for its replay statistics does not decide the range)."""
+    both = [
+        (k, min(final[method_label("custom", k, t)].size for t in (None, tau)))
+        for k in unfiltered
+        if method_label("custom", k, None) in final and method_label("custom", k, tau) in final
+    ]
+    enough = [k for k, seeds in both if seeds >= MIN_SEEDS_FOR_VERDICT]
+    return enough if len(enough) >= 2 else [k for k, _ in both]
+
+
 def filter_range_claims(condition: Condition) -> Iterator[ClaimRow]:
     """The pose filter narrows the range of the final SR over K (the same K with and without)."""
     taus = sorted({r.tau for r in condition.runs if r.tau is not None})
@@ -245,12 +259,7 @@ def filter_range_claims(condition: Condition) -> Iterator[ClaimRow]:
         methods = {method_label("custom", k, t) for k in unfiltered for t in (None, tau)}
         for family, samples in _families(condition, methods):
             final = {m: v for (m, key), v in samples.values.items() if key == FINAL_SR.key}
-            budgets = [
-                k
-                for k in unfiltered
-                if method_label("custom", k, None) in final
-                and method_label("custom", k, tau) in final
-            ]
+            budgets = _range_budgets(final, unfiltered, tau)
             if len(budgets) < 2:
                 continue
             groups = [final[method_label("custom", k, t)] for t in (None, tau) for k in budgets]
