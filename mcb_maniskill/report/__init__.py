@@ -7,13 +7,15 @@ Modules, in the order data flows through them:
 - :mod:`.summaries`: the paper's summaries over seeds (mean ± std);
 - :mod:`.stats`: bootstrap intervals, early-window AUC and the probability of improvement;
 - :mod:`.tables` and :mod:`.figures`: a condition's tables (Markdown + CSV) and PNG figures;
+- :mod:`.paper`: the paper's numbers, and the filter ablation beside its tables;
 - :mod:`.claims`: the paper's claims, their verdicts and the decision rule;
 - :mod:`.writer`: the report of each condition, ``claims.md`` / ``.csv`` and ``index.md``;
 - :mod:`.page`: tables over every condition, refreshed in place in a results page.
 """
 
-from .claims import PAPER, ClaimRow, evaluate_claims, verdict, write_claims
+from .claims import ClaimRow, evaluate_claims, verdict, write_claims
 from .conditions import Condition, group_conditions, load_conditions, load_runs, single_condition
+from .paper import PAPER
 from .runs import ReportError, Run, env_ids, load_run, method_label, read_runs
 from .stats import Interval, Samples, bootstrap_interval, comparisons, estimates, prob_greater
 from .summaries import final_metrics, replay_summary, sr_range_over_k, steps_to_threshold

@@ -28,6 +28,7 @@ from pathlib import Path
 import numpy as np
 
 from .conditions import Condition
+from .paper import PAPER
 from .runs import BASELINE, env_ids, method_label
 from .stats import (
     FINAL_SR,
@@ -44,51 +45,6 @@ from .tables import Column, Table
 REPRODUCED, NOT_REPRODUCED, INCONCLUSIVE = "reproduced", "not reproduced", "inconclusive"
 MIN_SEEDS_FOR_VERDICT = 3
 """Fewest seeds per method for a verdict other than inconclusive."""
-
-
-@dataclass(frozen=True)
-class PaperNumbers:
-    """The paper's numbers that the claims are checked against (Stage, 10 seeds per method).
-
-    Families: ``training`` is its Env_1 (our training family of the pair), ``unseen`` its Env_2.
-    """
-
-    min_step_reduction: dict[str, float]  # method -> smallest reduction vs SCR of the steps to
-    # 50 / 70 / 80 % SR over both families ("at least 36.7 % earlier")
-    final_sr: dict[tuple[str, str], float]  # (method, family) -> final SR (main table)
-    sr_range: dict[tuple[float | None, str], float]  # (tau, family) -> final-SR range over
-    # K in {2, 3, 5, 10, 50} (robustness table; tau None: without the filter)
-    stored_ratio_bound: float  # "stored collision ratio below 1 % even when K = 50" (PF3)
-    stored_ratio_k50_pf3: float  # its replay table's value at K = 50
-
-
-PAPER = PaperNumbers(
-    min_step_reduction={"MCB-K2": 0.367, "MCB-K2-PF3": 0.278},
-    final_sr={
-        ("SCR", "training"): 0.93,
-        ("MCB-K2", "training"): 0.96,
-        ("MCB-K2-PF3", "training"): 0.96,
-        ("SCR", "unseen"): 0.74,
-        ("MCB-K2", "unseen"): 0.80,
-        ("MCB-K2-PF3", "unseen"): 0.81,
-    },
-    sr_range={
-        (None, "training"): 0.072,
-        (None, "unseen"): 0.094,
-        (0.5, "training"): 0.018,
-        (0.5, "unseen"): 0.020,
-        (1.0, "training"): 0.030,
-        (1.0, "unseen"): 0.030,
-        (2.0, "training"): 0.016,
-        (2.0, "unseen"): 0.018,
-        (3.0, "training"): 0.030,
-        (3.0, "unseen"): 0.046,
-        (10.0, "training"): 0.024,
-        (10.0, "unseen"): 0.036,
-    },
-    stored_ratio_bound=0.01,
-    stored_ratio_k50_pf3=0.0067,
-)
 
 
 def _reductions() -> str:
@@ -293,7 +249,7 @@ def stored_ratio_claims(condition: Condition) -> Iterator[ClaimRow]:
     bound = PAPER.stored_ratio_bound
     effect = Interval(bound - ratio.estimate, bound - ratio.high, bound - ratio.low)
     shown = ratio.scaled(100.0)
-    paper = f"{100 * PAPER.stored_ratio_k50_pf3:.2f} (< {100 * bound:g})"
+    paper = f"{100 * PAPER.replay_pf3[50].stored_ratio:.2f} (< {100 * bound:g})"
     claim = "MCB-K50-PF3 stores under 1 % collision transitions (stored collision ratio, %)"
     decided = verdict(effect, seeds=len(ratios))
     yield ClaimRow(

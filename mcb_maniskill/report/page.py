@@ -12,7 +12,9 @@ lies between them with the block of that name from :func:`page_blocks`:
   settings that were run with more than one robot;
 - ``mechanism``: the replay statistics of every condition (:func:`~.tables.replay_table`);
 - ``ablation``: MCB-K2's early-window AUC gain over SCR on the training family of every
-  condition, largest first (the ranking that picks the ablations' condition).
+  condition, largest first (the ranking that picks the ablations' condition);
+- ``robustness`` and ``replay-pf3``: the filter ablation beside the paper's robustness and
+  replay tables (:mod:`.paper`).
 
 The prose around the blocks is the page author's; only the blocks regenerate.
 """
@@ -26,6 +28,7 @@ from pathlib import Path
 
 from .claims import ClaimRow, claims_table
 from .conditions import Condition
+from .paper import pf3_replay_table, robustness_table
 from .runs import BASELINE, THRESHOLDS, ReportError
 from .stats import (
     EARLY_AUC,
@@ -174,6 +177,8 @@ def page_blocks(
         "robots": robots_table(conditions).to_markdown(),
         "mechanism": mechanism_table(conditions).to_markdown(),
         "ablation": ablation_table(conditions).to_markdown(),
+        "robustness": robustness_table(conditions).to_markdown(),
+        "replay-pf3": pf3_replay_table(conditions).to_markdown(),
     }
 
 
