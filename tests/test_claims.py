@@ -178,14 +178,14 @@ def test_claims_read_the_runs_compared_at_their_common_horizon():
 
 def test_the_filter_range_leaves_out_a_budget_with_too_few_seeds():
     """A one-seed MCB-K10-PF3 run (kept for its replay statistics) does not enter the range
-    over K while K = 2 and 50 have enough seeds on both sides; with one seed everywhere, every
-    K enters and the claim has no verdict."""
+    over K while K = 2 and 50 have enough seeds on both sides; where fewer than two K have
+    enough, every K enters and the claim has no verdict."""
     runs = scr()
     for s in range(3):
         for k, final in ((2, 0.9), (50, 0.5)):
             runs.append(make_run("custom", s, ramp(1, final), budget=k))
             runs.append(make_run("custom", s, ramp(1, 0.9), budget=k, tau=3.0))
-    runs.append(make_run("custom", 0, ramp(1, 0.6), budget=10))
+    runs += [make_run("custom", s, ramp(1, 0.6), budget=10) for s in range(3)]
     runs.append(make_run("custom", 0, ramp(1, 0.1), budget=10, tau=3.0))
     claim = (
         "PF3 narrows the final-SR range over K = {}, training family "
@@ -198,3 +198,5 @@ def test_the_filter_range_leaves_out_a_budget_with_too_few_seeds():
     one_seed = [r for r in runs if r.seed == 0]
     row = rows_of(one_seed)[claim.format("2, 10, 50")]
     assert row.seeds == 1 and row.verdict == INCONCLUSIVE
+    only_k2 = [r for r in runs if r.seed == 0 or r.budget == 2]  # one K with enough seeds
+    assert rows_of(only_k2)[claim.format("2, 10, 50")].seeds == 1

@@ -49,6 +49,13 @@ def test_the_robustness_table_shows_each_k_the_common_k_and_the_paper():
     assert none["family"] == f"training ({TRAIN})"
 
 
+def test_settings_without_a_common_k_have_no_common_range():
+    runs = [make_run("custom", 0, final(0.5 + 0.1 * i), budget=k) for i, k in enumerate((2, 5))]
+    runs += [make_run("custom", 0, final(0.8), budget=k, tau=3.0) for k in (10, 50)]
+    for row in rows_by(robustness_table(report.group_conditions(runs)), "pf_tau_deg").values():
+        assert row["common_budgets"] == "—" and math.isnan(row["common_range_pct"])
+
+
 def test_the_pf3_replay_table_pairs_ours_with_the_paper_per_k():
     counters = {"collision_candidates": 300.0, "candidate_ratio": 0.006}
     counters |= {"pf_filtered_ratio": 0.4, "stored_collision_ratio": 0.003}
@@ -65,6 +72,9 @@ def test_the_pf3_replay_table_pairs_ours_with_the_paper_per_k():
     k2, k7 = rows[2,], rows[7,]
     assert k2["runs"] == 2 and k2["collision_candidates"] == pytest.approx(350.0)
     assert k2["pf_filtered_ratio_pct"] == pytest.approx(40.0)
+    assert k2["candidate_ratio_pct"] == pytest.approx(0.6)
+    assert k2["stored_collision_ratio_pct"] == pytest.approx(0.3)
+    assert k2["paper_candidate_ratio_pct"] == pytest.approx(0.44)
     assert k2["paper_pf_filtered_ratio_pct"] == pytest.approx(37.02)
     assert k2["paper_collision_candidates"] == PAPER.replay_pf3[2].candidates
     assert k2["paper_stored_collision_ratio_pct"] == pytest.approx(0.28)

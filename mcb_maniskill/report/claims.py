@@ -1,7 +1,7 @@
 """The paper's claims, checked condition by condition: ``claims.csv`` and ``claims.md``.
 
 Every claim is an *effect* oriented so that a value > 0 is the paper's side, with the size
-``p >= 0`` that the paper claims for it (:data:`PAPER`; 0 where it states a direction or a
+``p >= 0`` that the paper claims for it (:data:`.paper.PAPER`; 0 where it states a direction or a
 bound only). Our 95 % bootstrap interval ``[lo, hi]`` of the effect (:mod:`.stats`) decides:
 
 - ``reproduced``: ``lo > 0`` and ``hi >= p``;
@@ -28,7 +28,7 @@ from pathlib import Path
 import numpy as np
 
 from .conditions import Condition
-from .paper import PAPER
+from .paper import PAPER, PAPER_TAU
 from .runs import BASELINE, env_ids, method_label
 from .stats import (
     FINAL_SR,
@@ -241,7 +241,7 @@ def stored_ratio_claims(condition: Condition) -> Iterator[ClaimRow]:
     ratios = [
         r.replay["stored_collision_ratio"]
         for r in condition.runs
-        if r.budget == 50 and r.tau == 3.0 and r.replay is not None
+        if r.budget == 50 and r.tau == PAPER_TAU and r.replay is not None
     ]
     if not ratios:
         return

@@ -15,8 +15,8 @@ from collections.abc import Sequence
 from dataclasses import dataclass
 
 from .conditions import Condition
-from .summaries import final_sr_by_setting, replay_summary
-from .tables import Cell, Column, Table
+from .summaries import final_sr_by_setting, replay_summary, sr_range_over_k
+from .tables import Cell, Column, Table, tau_cell
 
 
 @dataclass(frozen=True)
@@ -86,60 +86,54 @@ PAPER_TAU = 3.0
 """The filter setting of the paper's replay table."""
 
 
-def _tau_cell(tau: float | None) -> str:
-    return "none" if tau is None else f"{tau:g}"
-
-
 def _range(means: Sequence[float]) -> float:
     return 100.0 * (max(means) - min(means)) if len(means) >= 2 else math.nan
 
 
 def robustness_table(conditions: Sequence[Condition]) -> Table:
     """Per condition, family and filter setting with at least two K >= 2: the mean final SR at
-    each K (with its seeds), its range over those K, over the K that every setting of the
-    condition has, and the paper's range."""
+    each K (with its seeds), its range over those K (:func:`~.summaries.sr_range_over_k`),
+    over the K that every setting shown for that family has, and the paper's range."""
     found = []
     for condition in conditions:
-        by_setting = {
-            key: {k: s for k, s in by_k.items() if k >= 2}
-            for key, by_k in final_sr_by_setting(condition.runs).items()
-        }
-        by_setting = {key: by_k for key, by_k in by_setting.items() if len(by_k) >= 2}
-        for (tau, env_id), by_k in by_setting.items():
-            others = [b for (_, env), b in by_setting.items() if env == env_id]
-            common = sorted(set.intersection(*(set(b) for b in others)))
-            found.append((condition, tau, env_id, by_k, common))
-    budgets = sorted({k for *_, by_k, _ in found for k in by_k})
+        by_setting = final_sr_by_setting(condition.runs)
+        ranges = sr_range_over_k(condition.runs)
+        for r in ranges:
+            same_env = [set(o.budgets) for o in ranges if o.env_id == r.env_id]
+            common = sorted(set.intersection(*same_env))
+            by_k = {k: by_setting[r.tau, r.env_id][k] for k in r.budgets}
+            found.append((condition, r, by_k, common))
+    budgets = sorted({k for _, r, _, _ in found for k in r.budgets})
     cols = (
         Column("condition", "Condition"),
         Column("family", "Family"),
         Column("pf_tau_deg", "PF τ (deg)"),
         *(Column(f"final_sr_k{k}", f"K = {k}: final SR (seeds)") for k in budgets),
         Column("sr_range_pct", "SR range over these K (%)", 1),
-        Column("common_budgets", "K every τ has"),
+        Column("common_budgets", "K every τ shown has"),
         Column("common_range_pct", "SR range over those K (%)", 1),
         Column("paper_range_pct", "Paper: SR range (%)", 1),
     )
     rows: list[tuple[Cell, ...]] = []
-    for condition, tau, env_id, by_k, common in found:
-        family = condition.family(env_id)
-        paper = PAPER.sr_range.get((tau, family), math.nan)
+    for condition, r, by_k, common in found:
+        family = condition.family(r.env_id)
         rows.append(
             (
                 condition.name,
-                f"{family} ({env_id})",
-                _tau_cell(tau),
+                f"{family} ({r.env_id})",
+                tau_cell(r.tau),
                 *(f"{by_k[k].mean:.3f} ({by_k[k].n})" if k in by_k else "—" for k in budgets),
-                _range([s.mean for s in by_k.values()]),
-                ", ".join(map(str, common)),
+                100.0 * r.sr_range,
+                ", ".join(map(str, common)) or "—",
                 _range([by_k[k].mean for k in common]),
-                100.0 * paper,
+                100.0 * PAPER.sr_range.get((r.tau, family), math.nan),
             )
         )
     notes = (
         "Mean over seeds of each run's last evaluation. The paper's range is over K = "
         f"{', '.join(map(str, RANGE_BUDGETS))} with 10 seeds per setting; — where it has no "
-        "such setting. Ranges from one or two seeds per K are mostly seed noise."
+        "such setting. Ranges from one or two seeds per K are mostly seed noise; the claims "
+        "table's range leaves such K out where it can (see its decision rule)."
     )
     return Table("robustness", "Final-SR range over K per filter setting", cols, rows, notes)
 
@@ -185,8 +179,7 @@ def pf3_replay_table(conditions: Sequence[Condition]) -> Table:
             rows.append((condition.name, r.budget, r.runs, *pairs))
     notes = (
         f"Means over seeds with PF τ = {PAPER_TAU:g} deg, counted over each run's whole "
-        "training (the paper's candidates and ratios imply about 52,500 transitions per "
-        "run). Candidate ratio: "
+        "training. Candidate ratio: "
         "collision candidates per transition; PF-filtered ratio: the share of candidates the "
         "filter drops; stored collision ratio: stored collision transitions per stored "
         "transition."

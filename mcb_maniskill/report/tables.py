@@ -118,7 +118,8 @@ def _pct(x: float) -> float:
     return 100.0 * x
 
 
-def _tau_cell(tau: float | None) -> str:
+def tau_cell(tau: float | None) -> str:
+    """A filter setting as a table cell: ``none`` or the angle in degrees."""
     return "none" if tau is None else f"{tau:g}"
 
 
@@ -127,7 +128,7 @@ def runs_table(runs: Sequence[Run]) -> Table:
         (
             m,
             g[0].budget,
-            _tau_cell(g[0].tau),
+            tau_cell(g[0].tau),
             len(g),
             ", ".join(str(s) for s in sorted(r.seed for r in g)),
         )
@@ -182,7 +183,7 @@ def sr_range_table(rows: Sequence[SrRange]) -> Table:
         Column("sr_range_pct", "SR range (%) ↓", 1),
     )
     cells: list[tuple[Cell, ...]] = [
-        (_tau_cell(r.tau), r.env_id, ", ".join(map(str, r.budgets)), _pct(r.sr_range)) for r in rows
+        (tau_cell(r.tau), r.env_id, ", ".join(map(str, r.budgets)), _pct(r.sr_range)) for r in rows
     ]
     return Table("sr_range", "Range of final SR across collision budgets K", cols, cells)
 
@@ -206,7 +207,7 @@ def replay_table(rows: Sequence[ReplaySummary]) -> Table:
         share = (math.nan, math.nan) if r.repeat_share is None else r.repeat_share
         cells.append(
             (
-                _tau_cell(r.tau),
+                tau_cell(r.tau),
                 r.budget,
                 r.runs,
                 r.means["collision_candidates"],
