@@ -76,6 +76,6 @@ def test_the_pf3_replay_table_pairs_ours_with_the_paper_per_k():
     assert k2["stored_collision_ratio_pct"] == pytest.approx(0.3)
     assert k2["paper_candidate_ratio_pct"] == pytest.approx(0.44)
     assert k2["paper_pf_filtered_ratio_pct"] == pytest.approx(37.02)
-    assert k2["paper_collision_candidates"] == PAPER.replay_pf3[2].candidates
+    assert k2["paper_collision_candidates"] == PAPER.replay_pf3[2].collision_candidates
     assert k2["paper_stored_collision_ratio_pct"] == pytest.approx(0.28)
     assert math.isnan(k7["paper_candidate_ratio_pct"])  # the paper has no K = 7

@@ -249,7 +249,7 @@ def stored_ratio_claims(condition: Condition) -> Iterator[ClaimRow]:
     bound = PAPER.stored_ratio_bound
     effect = Interval(bound - ratio.estimate, bound - ratio.high, bound - ratio.low)
     shown = ratio.scaled(100.0)
-    paper = f"{100 * PAPER.replay_pf3[50].stored_ratio:.2f} (< {100 * bound:g})"
+    paper = f"{100 * PAPER.replay_pf3[50].stored_collision_ratio:.2f} (< {100 * bound:g})"
     claim = "MCB-K50-PF3 stores under 1 % collision transitions (stored collision ratio, %)"
     decided = verdict(effect, seeds=len(ratios))
     yield ClaimRow(

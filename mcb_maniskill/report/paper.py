@@ -15,18 +15,20 @@ from collections.abc import Sequence
 from dataclasses import dataclass
 
 from .conditions import Condition
+from .runs import REPLAY_KEYS
 from .summaries import final_sr_by_setting, replay_summary, sr_range_over_k
-from .tables import Cell, Column, Table, tau_cell
+from .tables import Cell, Column, Table, replay_table, tau_cell
 
 
 @dataclass(frozen=True)
 class ReplayRow:
-    """One row of the paper's replay table (MCB-KK-PF3): counts over its whole training."""
+    """One row of the paper's replay table (MCB-KK-PF3) over its whole training, named as our
+    counters are (:data:`~.runs.REPLAY_KEYS`)."""
 
-    candidates: int
+    collision_candidates: int
     candidate_ratio: float
     pf_filtered_ratio: float
-    stored_ratio: float
+    stored_collision_ratio: float
 
 
 @dataclass(frozen=True)
@@ -140,18 +142,12 @@ def robustness_table(conditions: Sequence[Condition]) -> Table:
 
 def pf3_replay_table(conditions: Sequence[Condition]) -> Table:
     """Per condition and K, the replay statistics of MCB-KK-PF3 beside the paper's row."""
+    counters = [c for c in replay_table([]).columns if c.key.removesuffix("_pct") in REPLAY_KEYS]
     cols = (
         Column("condition", "Condition"),
         Column("collision_budget", "K"),
         Column("runs", "Runs"),
-        Column("collision_candidates", "Collision candidates", 0),
-        Column("paper_collision_candidates", "Paper", 0),
-        Column("candidate_ratio_pct", "Candidate ratio (%)"),
-        Column("paper_candidate_ratio_pct", "Paper"),
-        Column("pf_filtered_ratio_pct", "PF-filtered ratio (%)"),
-        Column("paper_pf_filtered_ratio_pct", "Paper"),
-        Column("stored_collision_ratio_pct", "Stored collision ratio (%)"),
-        Column("paper_stored_collision_ratio_pct", "Paper"),
+        *(c for o in counters for c in (o, Column(f"paper_{o.key}", "Paper", o.digits))),
     )
     rows: list[tuple[Cell, ...]] = []
     for condition in conditions:
@@ -159,24 +155,12 @@ def pf3_replay_table(conditions: Sequence[Condition]) -> Table:
             if r.tau != PAPER_TAU:
                 continue
             paper = PAPER.replay_pf3.get(r.budget)
-            theirs = (
-                (math.nan,) * 4
-                if paper is None
-                else (
-                    float(paper.candidates),
-                    100.0 * paper.candidate_ratio,
-                    100.0 * paper.pf_filtered_ratio,
-                    100.0 * paper.stored_ratio,
-                )
-            )
-            ours = (
-                r.means["collision_candidates"],
-                100.0 * r.means["candidate_ratio"],
-                100.0 * r.means["pf_filtered_ratio"],
-                100.0 * r.means["stored_collision_ratio"],
-            )
-            pairs = [x for pair in zip(ours, theirs, strict=True) for x in pair]
-            rows.append((condition.name, r.budget, r.runs, *pairs))
+            cells: list[Cell] = [condition.name, r.budget, r.runs]
+            for key in REPLAY_KEYS:
+                scale = 1.0 if key == "collision_candidates" else 100.0
+                theirs = math.nan if paper is None else scale * getattr(paper, key)
+                cells += [scale * r.means[key], theirs]
+            rows.append(tuple(cells))
     notes = (
         f"Means over seeds with PF τ = {PAPER_TAU:g} deg, counted over each run's whole "
         "training. Candidate ratio: "
