@@ -24,6 +24,7 @@ from tasks import MAX_EPISODE_STEPS
 from .checkpoint import atomic_write, load_policy
 from .config import EvalConfig, check_eval, eval_env_id
 from .episode_recording import SubEnvRecorder
+from .errors import UserError
 from .vec_env import make_single_env
 
 log = logging.getLogger(__name__)
@@ -128,7 +129,7 @@ def writable_dir(path: Path) -> Path:
         probe.write_text("")
         probe.unlink()
     except OSError as err:
-        raise OSError(f"output directory {path} is not writable: {err}") from err
+        raise UserError(f"output directory {path} is not writable: {err}") from err
     return path
 
 

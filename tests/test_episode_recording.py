@@ -10,6 +10,7 @@ from rerun.chunk import RrdReader
 
 from mcb_maniskill.config import EvalConfig
 from mcb_maniskill.episode_recording import SubEnvRecorder
+from mcb_maniskill.errors import UserError
 from mcb_maniskill.evaluation import evaluate_checkpoint
 
 FORWARD = torch.tensor([[1.0, 0.0]])
@@ -72,7 +73,7 @@ def test_eval_rejects_bad_input_before_running(tmp_path):
             blocker = tmp_path / "file"
             blocker.write_text("")
             locked = blocker / "sub"
-        with pytest.raises(OSError, match="not writable"):
+        with pytest.raises(UserError, match="not writable"):
             evaluate_checkpoint(EvalConfig(checkpoint=str(missing.checkpoint)), locked)
     finally:
         (tmp_path / "locked").chmod(0o700)
