@@ -23,6 +23,7 @@ METHODS: dict[str, tuple[int, float | None]] = {
 ENV_PAIRS: dict[str, tuple[str, str]] = {
     "MCBNav": ("MCBNav-v0", "MCBNavUnseen-v0"),
     "MCBNavHard": ("MCBNavHard-v0", "MCBNavHardUnseen-v0"),
+    "MCBNavHardV1": ("MCBNavHard-v1", "MCBNavHardUnseen-v1"),
 }
 """Task pairs: name -> (training family, unseen family). A run trains on one env id and
 is evaluated on env ids of the same pair (by default both)."""

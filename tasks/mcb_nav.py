@@ -522,3 +522,35 @@ class MCBNavHardUnseenEnv(MCBNavEnv):
 
     LAYOUT_FAMILY = "hard_unseen"
     SPAWN_MARGIN = 0.04
+
+
+@register_env("MCBNavHard-v1", max_episode_steps=MAX_EPISODE_STEPS)
+class MCBNavHardDenseEnv(MCBNavHardEnv):
+    """
+    **Task Description:**
+    ``MCBNavHard-v0`` with denser clutter: every layout is the v0 layout of the same seed,
+    plus DENSE_FILL crates (boxes 0.1-0.3 m a side) on its open floor, kept 0.3 m from
+    every other shape and clear of the passages and their mouths.
+
+    **Randomizations:** as ``MCBNav-v0``.
+
+    **Success Conditions:** as ``MCBNav-v0``.
+    """
+
+    LAYOUT_FAMILY = "dense_hard"
+
+
+@register_env("MCBNavHardUnseen-v1", max_episode_steps=MAX_EPISODE_STEPS)
+class MCBNavHardDenseUnseenEnv(MCBNavHardUnseenEnv):
+    """
+    **Task Description:**
+    The unseen family of the v1 hard pair: ``MCBNavHardUnseen-v0``'s layout of the same
+    seed plus DENSE_UNSEEN_FILL small posts on its open floor; spawns as in
+    ``MCBNavHard-v0``.
+
+    **Randomizations:** as ``MCBNav-v0``.
+
+    **Success Conditions:** as ``MCBNav-v0``.
+    """
+
+    LAYOUT_FAMILY = "dense_hard_unseen"

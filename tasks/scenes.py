@@ -23,6 +23,8 @@ from .geometry import (
     Obstacle,
     box_polygon,
     convex_hull_2d,
+    point_clearance,
+    points_in_convex,
     regular_polygon,
     transform_polygon,
 )
@@ -216,37 +218,47 @@ def _walls_with_gaps(x: float, gaps: list[tuple[float, float]], half_size: float
     return Obstacle(pieces, kind="divider")
 
 
-def _divider_keep_out(
-    x: float, passage: float, half_size: float
-) -> list[tuple[float, float, float]]:
+def _divider_keep_out(x: float, half_size: float) -> list[tuple[float, float, float]]:
     """Keep-out circles along a divider at ``x``, dense enough that shapes kept
-    ``HARD_WALL_SPACING`` from them never touch it, and around its passage at ``y =
-    passage`` and both of its mouths, so that clutter never closes the passage."""
-    wall = [(x, y, 0.1) for y in np.linspace(-half_size, half_size, 71)]
-    return wall + [(x, passage, 0.9), (x - 0.8, passage, 0.6), (x + 0.8, passage, 0.6)]
+    ``HARD_WALL_SPACING`` from them never touch it."""
+    return [(x, y, 0.1) for y in np.linspace(-half_size, half_size, 71)]
 
 
-def hard_layout(rng: np.random.Generator, half_size: float = 2.5) -> Layout:
-    """Two dividers, each open only at one narrow passage, U-shaped traps and denser
-    training shapes: most start/goal pairs are joined only through narrow passages."""
+def _passage_keep_out(x: float, passage: float) -> list[tuple[float, float, float]]:
+    """Keep-out circles around a divider's passage at ``y = passage`` and both of its
+    mouths, so that clutter never closes the passage."""
+    return [(x, passage, 0.9), (x - 0.8, passage, 0.6), (x + 0.8, passage, 0.6)]
+
+
+def _hard_base(
+    rng: np.random.Generator, half_size: float, shapes: int = HARD_OBSTACLES
+) -> tuple[Layout, list[tuple[float, float, float]]]:
+    """The training family of the hard pair before its quarter-turn: two dividers, each
+    open only at one narrow passage, U-shaped traps and denser training shapes; returns
+    the layout and the keep-out circles of its passages."""
     layout = Layout(half_size)
-    keep_out = []
+    keep_out, passages = [], []
     for side in (-1, 1):
         x = side * half_size / 3 + rng.uniform(-0.3, 0.3)
         centre = rng.uniform(-half_size + 0.6, half_size - 0.6)
         layout.obstacles.append(_walls_with_gaps(x, [(centre, NARROW_GAP)], half_size))
-        keep_out += _divider_keep_out(x, centre, half_size)
-    keep_out = _scatter(rng, layout, [trap], HARD_TRAPS, keep_out, 0.3, HARD_WALL_SPACING)
-    _scatter(rng, layout, TRAIN_SHAPES, HARD_OBSTACLES, keep_out, 0.3, HARD_WALL_SPACING)
-    _rotate_layout(layout, int(rng.integers(4)))
-    return layout
+        keep_out += _divider_keep_out(x, half_size)
+        passages += _passage_keep_out(x, centre)
+    keep_out = _scatter(
+        rng, layout, [trap], HARD_TRAPS, keep_out + passages, 0.3, HARD_WALL_SPACING
+    )
+    _scatter(rng, layout, TRAIN_SHAPES, shapes, keep_out, 0.3, HARD_WALL_SPACING)
+    return layout, passages
 
 
-def hard_unseen_layout(rng: np.random.Generator, half_size: float = 2.5) -> Layout:
-    """Two dividers, each passable only through one short narrow corridor, U-shaped traps
-    and denser unseen shapes."""
+def _hard_unseen_base(
+    rng: np.random.Generator, half_size: float, shapes: int = HARD_UNSEEN_OBSTACLES
+) -> tuple[Layout, list[tuple[float, float, float]]]:
+    """The unseen family of the hard pair: two dividers, each passable only through one
+    short narrow corridor, U-shaped traps and denser unseen shapes; returns the layout
+    and the keep-out circles of its passages."""
     layout = Layout(half_size)
-    keep_out = []
+    keep_out, passages = [], []
     offset = NARROW_GAP / 2 + 0.04
     for side in (-1, 1):
         x = side * half_size / 3 + rng.uniform(-0.3, 0.3)
@@ -255,9 +267,90 @@ def hard_unseen_layout(rng: np.random.Generator, half_size: float = 2.5) -> Layo
         divider.polygons += [box_polygon(x, centre + s * offset, length / 2, 0.04) for s in (-1, 1)]
         divider.kind = "corridor_divider"
         layout.obstacles.append(divider)
-        keep_out += _divider_keep_out(x, centre, half_size)
-    keep_out = _scatter(rng, layout, [trap], HARD_TRAPS, keep_out, 0.3, HARD_WALL_SPACING)
-    _scatter(rng, layout, UNSEEN_SHAPES, HARD_UNSEEN_OBSTACLES, keep_out, 0.28, HARD_WALL_SPACING)
+        keep_out += _divider_keep_out(x, half_size)
+        passages += _passage_keep_out(x, centre)
+    keep_out = _scatter(
+        rng, layout, [trap], HARD_TRAPS, keep_out + passages, 0.3, HARD_WALL_SPACING
+    )
+    _scatter(rng, layout, UNSEEN_SHAPES, shapes, keep_out, 0.28, HARD_WALL_SPACING)
+    return layout, passages
+
+
+def hard_layout(rng: np.random.Generator, half_size: float = 2.5) -> Layout:
+    """Two dividers, each open only at one narrow passage, U-shaped traps and denser
+    training shapes: most start/goal pairs are joined only through narrow passages."""
+    layout, _ = _hard_base(rng, half_size)
+    _rotate_layout(layout, int(rng.integers(4)))
+    return layout
+
+
+def hard_unseen_layout(rng: np.random.Generator, half_size: float = 2.5) -> Layout:
+    """Two dividers, each passable only through one short narrow corridor, U-shaped traps
+    and denser unseen shapes."""
+    layout, _ = _hard_unseen_base(rng, half_size)
+    return layout
+
+
+DENSE_BASE_SHAPES = 15
+DENSE_FILL = 40
+DENSE_FILL_CLEARANCE = 0.38
+DENSE_FILL_BATCH = 4096
+"""The dense hard families (``MCBNavHard-v1``): the hard layout with only its first
+``DENSE_BASE_SHAPES`` scattered shapes, then up to ``DENSE_FILL`` small fillers on its open
+floor, each at least ``DENSE_FILL_CLEARANCE`` from every edge of the layout (more than the
+robot is wide, so the robot can drive round every filler) and clear of the dividers'
+passages and their mouths. Fillers stop when a batch of ``DENSE_FILL_BATCH`` draws finds
+no place: the floor is full, so no open space wider than about a metre remains."""
+
+
+def crate(rng: np.random.Generator) -> tuple[list[np.ndarray], float]:
+    """A small box, 8-16 cm a side: the dense training family's filler."""
+    hx, hy = rng.uniform(0.04, 0.08, 2)
+    return [box_polygon(0.0, 0.0, hx, hy)], float(np.hypot(hx, hy))
+
+
+def _fill(
+    rng: np.random.Generator,
+    layout: Layout,
+    shape: ShapeFn,
+    passages: list[tuple[float, float, float]],
+) -> None:
+    """Add up to ``DENSE_FILL`` shapes where their bounding circle keeps
+    ``DENSE_FILL_CLEARANCE`` from every edge of ``layout`` (measured exactly, unlike
+    :func:`_scatter`'s bounding circles, so fillers reach into the gaps between shapes),
+    outside every obstacle and clear of the ``passages`` circles."""
+    px, py, pr = np.reshape(passages, (-1, 3)).T
+    for _ in range(DENSE_FILL):
+        local, radius = shape(rng)
+        lim = layout.half_size - radius - DENSE_FILL_CLEARANCE
+        centres = rng.uniform(-lim, lim, (DENSE_FILL_BATCH, 2))
+        yaws = rng.uniform(-np.pi, np.pi, DENSE_FILL_BATCH)
+        ok = point_clearance(centres, layout.segments()) >= radius + DENSE_FILL_CLEARANCE
+        ok &= (np.hypot(centres[:, :1] - px, centres[:, 1:] - py) >= radius + pr).all(axis=1)
+        for poly in layout.polygons():
+            ok &= ~points_in_convex(centres, poly)
+        if not ok.any():
+            return
+        i = int(np.argmax(ok))
+        polys = [transform_polygon(p, *centres[i], yaws[i]) for p in local]
+        layout.obstacles.append(Obstacle(polys, kind=shape.__name__))
+
+
+def dense_hard_layout(rng: np.random.Generator, half_size: float = 2.5) -> Layout:
+    """A hard training layout with its first ``DENSE_BASE_SHAPES`` scattered shapes (drawn
+    exactly as :func:`hard_layout` draws them) and small crates on its open floor."""
+    layout, passages = _hard_base(rng, half_size, DENSE_BASE_SHAPES)
+    quarter_turns = int(rng.integers(4))
+    _fill(rng, layout, crate, passages)
+    _rotate_layout(layout, quarter_turns)
+    return layout
+
+
+def dense_hard_unseen_layout(rng: np.random.Generator, half_size: float = 2.5) -> Layout:
+    """A hard unseen layout with its first ``DENSE_BASE_SHAPES`` scattered shapes (drawn
+    exactly as :func:`hard_unseen_layout` draws them) and small posts on its open floor."""
+    layout, passages = _hard_unseen_base(rng, half_size, DENSE_BASE_SHAPES)
+    _fill(rng, layout, post, passages)
     return layout
 
 
@@ -266,9 +359,18 @@ FAMILIES: dict[str, Callable[[np.random.Generator, float], Layout]] = {
     "unseen": unseen_layout,
     "hard": hard_layout,
     "hard_unseen": hard_unseen_layout,
+    "dense_hard": dense_hard_layout,
+    "dense_hard_unseen": dense_hard_unseen_layout,
 }
 
-DESIGN_RADII: dict[str, float] = {"train": 0.25, "unseen": 0.25, "hard": 0.18, "hard_unseen": 0.18}
+DESIGN_RADII: dict[str, float] = {
+    "train": 0.25,
+    "unseen": 0.25,
+    "hard": 0.18,
+    "hard_unseen": 0.18,
+    "dense_hard": 0.18,
+    "dense_hard_unseen": 0.18,
+}
 """Per family, the bounding radius in metres of the largest base it is drawn for. The
 training and unseen families: rect_base's 0.40 m x 0.30 m box (0.25 m). The hard families:
 the TurtleBot2 disk (0.18 m), since their dividers open only at 0.5 m passages, which a
