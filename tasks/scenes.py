@@ -291,16 +291,16 @@ def hard_unseen_layout(rng: np.random.Generator, half_size: float = 2.5) -> Layo
     return layout
 
 
-DENSE_BASE_SHAPES = 15
+DENSE_BASE_SHAPES = 10
 DENSE_FILL = 40
 DENSE_FILL_CLEARANCE = 0.38
-DENSE_FILL_BATCH = 4096
+DENSE_FILL_POOL = 8192
 """The dense hard families (``MCBNavHard-v1``): the hard layout with only its first
 ``DENSE_BASE_SHAPES`` scattered shapes, then up to ``DENSE_FILL`` small fillers on its open
 floor, each at least ``DENSE_FILL_CLEARANCE`` from every edge of the layout (more than the
 robot is wide, so the robot can drive round every filler) and clear of the dividers'
-passages and their mouths. Fillers stop when a batch of ``DENSE_FILL_BATCH`` draws finds
-no place: the floor is full, so no open space wider than about a metre remains."""
+passages and their mouths. Fillers stop when none of ``DENSE_FILL_POOL`` random places
+fits one: the floor is full, and no open space wider than about a metre remains."""
 
 
 def crate(rng: np.random.Generator) -> tuple[list[np.ndarray], float]:
@@ -318,22 +318,27 @@ def _fill(
     """Add up to ``DENSE_FILL`` shapes where their bounding circle keeps
     ``DENSE_FILL_CLEARANCE`` from every edge of ``layout`` (measured exactly, unlike
     :func:`_scatter`'s bounding circles, so fillers reach into the gaps between shapes),
-    outside every obstacle and clear of the ``passages`` circles."""
+    outside every obstacle and clear of the ``passages`` circles.
+
+    Places are drawn once, ``DENSE_FILL_POOL`` uniform points, with their clearance; each
+    filler takes the first place that fits it and lowers the clearance of the others."""
+    half = layout.half_size
+    centres = rng.uniform(-half, half, (DENSE_FILL_POOL, 2))
     px, py, pr = np.reshape(passages, (-1, 3)).T
+    passage_gap = (np.hypot(centres[:, :1] - px, centres[:, 1:] - py) - pr).min(axis=1)
+    clearance = point_clearance(centres, layout.segments())
+    for poly in layout.polygons():
+        clearance[points_in_convex(centres, poly)] = -np.inf
     for _ in range(DENSE_FILL):
         local, radius = shape(rng)
-        lim = layout.half_size - radius - DENSE_FILL_CLEARANCE
-        centres = rng.uniform(-lim, lim, (DENSE_FILL_BATCH, 2))
-        yaws = rng.uniform(-np.pi, np.pi, DENSE_FILL_BATCH)
-        ok = point_clearance(centres, layout.segments()) >= radius + DENSE_FILL_CLEARANCE
-        ok &= (np.hypot(centres[:, :1] - px, centres[:, 1:] - py) >= radius + pr).all(axis=1)
-        for poly in layout.polygons():
-            ok &= ~points_in_convex(centres, poly)
-        if not ok.any():
+        fits = (clearance >= radius + DENSE_FILL_CLEARANCE) & (passage_gap >= radius)
+        if not fits.any():
             return
-        i = int(np.argmax(ok))
-        polys = [transform_polygon(p, *centres[i], yaws[i]) for p in local]
+        i = int(np.argmax(fits))
+        polys = [transform_polygon(p, *centres[i], rng.uniform(-np.pi, np.pi)) for p in local]
         layout.obstacles.append(Obstacle(polys, kind=shape.__name__))
+        edges = np.concatenate([np.hstack([p, np.roll(p, -1, axis=0)]) for p in polys])
+        clearance = np.minimum(clearance, point_clearance(centres, edges))
 
 
 def dense_hard_layout(rng: np.random.Generator, half_size: float = 2.5) -> Layout:
