@@ -1,11 +1,14 @@
 """ManiSkill navigation tasks; importing this package registers MCBNav-v0,
-MCBNavUnseen-v0, MCBNavHard-v0 and MCBNavHardUnseen-v0."""
+MCBNavUnseen-v0, MCBNavHard-v0, MCBNavHardUnseen-v0, MCBNavHard-v1 and
+MCBNavHardUnseen-v1."""
 
 import agents  # noqa: F401  (registers the robots the tasks use)
 
 from .mcb_nav import (
     MAX_EPISODE_STEPS,
     MCBNavEnv,
+    MCBNavHardDenseEnv,
+    MCBNavHardDenseUnseenEnv,
     MCBNavHardEnv,
     MCBNavHardUnseenEnv,
     MCBNavUnseenEnv,
@@ -14,6 +17,8 @@ from .mcb_nav import (
 __all__ = [
     "MAX_EPISODE_STEPS",
     "MCBNavEnv",
+    "MCBNavHardDenseEnv",
+    "MCBNavHardDenseUnseenEnv",
     "MCBNavHardEnv",
     "MCBNavHardUnseenEnv",
     "MCBNavUnseenEnv",

@@ -494,7 +494,8 @@ class MCBNavHardEnv(MCBNavEnv):
     - ``python scripts/random_collisions.py --layouts 20 --steps 2000``: a uniformly
       random policy collides 0.0695 times per step here and 0.0832 on
       ``MCBNavHardUnseen-v0``, against 0.0423 and 0.0406 on ``MCBNav-v0`` and
-      ``MCBNavUnseen-v0`` (1.64x and 2.05x: this family is short of the 2x aimed for);
+      ``MCBNavUnseen-v0`` (1.64x and 2.05x: this family is short of the 2x aimed for;
+      ``MCBNavHard-v1`` meets it);
     - ``python scripts/train.py env_id=MCBNavHard-v0 method=scr seed=S total_steps=50000``:
       SCR first reaches 80 % SR on this family at 25,000-50,000 steps (39,700 on average)
       for 8 of seeds 0-9, and seeds 5 and 8 not within 50,000, against 10,000-17,500 on
@@ -528,13 +529,25 @@ class MCBNavHardUnseenEnv(MCBNavEnv):
 class MCBNavHardDenseEnv(MCBNavHardEnv):
     """
     **Task Description:**
-    ``MCBNavHard-v0`` with denser clutter: every layout is the v0 layout of the same seed,
-    plus DENSE_FILL crates (boxes 0.1-0.3 m a side) on its open floor, kept 0.3 m from
-    every other shape and clear of the passages and their mouths.
+    ``MCBNavHard-v0`` with its open floor filled: each layout keeps the dividers, traps and
+    first 10 scattered shapes of the v0 layout of its seed (``DENSE_BASE_SHAPES``), then
+    adds small crates (boxes 8-16 cm a side) until none fits, 23-30 of them, each at least
+    0.38 m from every other edge (``DENSE_FILL_CLEARANCE``, more than the robot's 0.36 m)
+    and clear of the passages and their mouths. The robot can drive round every crate, and
+    the reachable region spans all three strips; no open space wider than about a metre is
+    left. A separate version, so that the runs on ``MCBNavHard-v0`` keep their scenes.
 
     **Randomizations:** as ``MCBNav-v0``.
 
     **Success Conditions:** as ``MCBNav-v0``.
+
+    **Calibration** (CPU, 2026-12-17):
+    - ``python scripts/random_collisions.py --layouts 20 --steps 2000``: a uniformly
+      random policy collides 0.0883 times per step here and 0.0986 on
+      ``MCBNavHardUnseen-v1``, 2.09x and 2.43x the MCBNav pair's 0.0423 and 0.0406
+      (``MCBNavHard-v0``: 1.64x). Passable clutter large enough for the 36 beams to see
+      at a distance falls short: crates 20-30 cm a side give 0.0730 (1.73x, 10 layouts).
+    - SCR_CALIBRATION
     """
 
     LAYOUT_FAMILY = "dense_hard"
@@ -544,8 +557,9 @@ class MCBNavHardDenseEnv(MCBNavHardEnv):
 class MCBNavHardDenseUnseenEnv(MCBNavHardUnseenEnv):
     """
     **Task Description:**
-    The unseen family of the v1 hard pair: ``MCBNavHardUnseen-v0``'s layout of the same
-    seed plus DENSE_UNSEEN_FILL small posts on its open floor; spawns as in
+    The unseen family of the v1 hard pair: the dividers, corridors, traps and first 10
+    scattered shapes of the ``MCBNavHardUnseen-v0`` layout of its seed, then small posts
+    (unseen shapes) placed as ``MCBNavHard-v1`` places its crates; spawns as in
     ``MCBNavHard-v0``.
 
     **Randomizations:** as ``MCBNav-v0``.

@@ -7,6 +7,10 @@ convex blobs and L-shapes. The unseen family uses other shapes (U-shapes, triang
 concave blobs, thin walls, small posts), is denser, and its narrow passage is a short
 corridor between two parallel walls.
 
+The hard families (``MCBNavHard-v0``) add a second divider, U-shaped dead ends and more
+clutter; their dense versions (``MCBNavHard-v1``) fill the open floor of a hard layout
+with small shapes the robot can drive round.
+
 Each family is drawn for bases up to a design radius (:data:`DESIGN_RADII`): rect_base's
 for the training and unseen families, TurtleBot2's for the hard ones; :func:`make_layout`
 zooms a family for larger bases (:func:`layout_scale`).
@@ -342,8 +346,9 @@ def _fill(
 
 
 def dense_hard_layout(rng: np.random.Generator, half_size: float = 2.5) -> Layout:
-    """A hard training layout with its first ``DENSE_BASE_SHAPES`` scattered shapes (drawn
-    exactly as :func:`hard_layout` draws them) and small crates on its open floor."""
+    """A hard training layout with only its first ``DENSE_BASE_SHAPES`` scattered shapes
+    (drawn as :func:`hard_layout` draws them) and small crates on its open floor, turned
+    by a quarter-turn of its own."""
     layout, passages = _hard_base(rng, half_size, DENSE_BASE_SHAPES)
     quarter_turns = int(rng.integers(4))
     _fill(rng, layout, crate, passages)
@@ -352,8 +357,8 @@ def dense_hard_layout(rng: np.random.Generator, half_size: float = 2.5) -> Layou
 
 
 def dense_hard_unseen_layout(rng: np.random.Generator, half_size: float = 2.5) -> Layout:
-    """A hard unseen layout with its first ``DENSE_BASE_SHAPES`` scattered shapes (drawn
-    exactly as :func:`hard_unseen_layout` draws them) and small posts on its open floor."""
+    """A hard unseen layout with only its first ``DENSE_BASE_SHAPES`` scattered shapes
+    (drawn as :func:`hard_unseen_layout` draws them) and small posts on its open floor."""
     layout, passages = _hard_unseen_base(rng, half_size, DENSE_BASE_SHAPES)
     _fill(rng, layout, post, passages)
     return layout

@@ -19,7 +19,14 @@ from mcb_maniskill.config import EvalConfig, TrainConfig, resolve
 from mcb_maniskill.evaluation import evaluate_checkpoint
 from mcb_maniskill.hydra_app import CONFIG_MODULE, register_schema, to_object
 from mcb_maniskill.trainer import train
-from tasks import MCBNavEnv, MCBNavHardEnv, MCBNavHardUnseenEnv, MCBNavUnseenEnv
+from tasks import (
+    MCBNavEnv,
+    MCBNavHardDenseEnv,
+    MCBNavHardDenseUnseenEnv,
+    MCBNavHardEnv,
+    MCBNavHardUnseenEnv,
+    MCBNavUnseenEnv,
+)
 from tasks.geometry import has_distant_partner, point_clearance
 from tasks.scenes import FAMILIES, layout_scale, make_layout, zoom_layout
 
@@ -86,7 +93,14 @@ def test_evaluation_and_its_recordings_use_the_run_robot(tmp_path, monkeypatch):
 
 ENVS = {
     env.LAYOUT_FAMILY: env
-    for env in (MCBNavEnv, MCBNavUnseenEnv, MCBNavHardEnv, MCBNavHardUnseenEnv)
+    for env in (
+        MCBNavEnv,
+        MCBNavUnseenEnv,
+        MCBNavHardEnv,
+        MCBNavHardUnseenEnv,
+        MCBNavHardDenseEnv,
+        MCBNavHardDenseUnseenEnv,
+    )
 }
 DIVIDERS = ("divider", "corridor_divider")  # walls across the arena, open at a passage
 
@@ -176,7 +190,7 @@ def test_every_family_stays_solvable_for_every_robot(robot, family):
     assert footprint.gap(xy, yaw, rows, valid).min() > 0
     scale = layout_scale(footprint.bounding_radius, family)
     dividers = [o for o in layout.obstacles if o.kind in DIVIDERS]
-    assert len(dividers) == {"train": 1, "unseen": 0, "hard": 2, "hard_unseen": 2}[family]
+    assert len(dividers) == (1 if family == "train" else 0 if family == "unseen" else 2)
     for divider in dividers:
         points = np.concatenate(divider.polygons)
         axis = int(np.argmin(np.ptp(points, axis=0)))  # across the divider

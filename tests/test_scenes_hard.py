@@ -8,11 +8,17 @@ import itertools
 import numpy as np
 import pytest
 
-from tasks.geometry import has_distant_partner
-from tasks.scenes import FAMILIES, NARROW_GAP
+from tasks.geometry import has_distant_partner, point_clearance
+from tasks.scenes import DENSE_BASE_SHAPES, DENSE_FILL_CLEARANCE, FAMILIES, NARROW_GAP
 
 ROBOT_RADIUS, SPAWN_MARGIN, HALF = 0.18, 0.12, 3.5
-DIVIDERS = {"hard": "divider", "hard_unseen": "corridor_divider"}
+QUARTER = np.array([[0, -1], [1, 0]])  # a quarter-turn about the arena centre
+DIVIDERS = {
+    "hard": "divider",
+    "hard_unseen": "corridor_divider",
+    "dense_hard": "divider",
+    "dense_hard_unseen": "corridor_divider",
+}
 
 
 def layouts(family: str, seeds=range(4)):
@@ -62,7 +68,15 @@ def test_each_divider_has_one_narrow_passage_wider_than_the_robot(family):
             assert 2 * ROBOT_RADIUS < width <= NARROW_GAP + 1e-6
 
 
-@pytest.mark.parametrize("hard, easy", [("hard", "train"), ("hard_unseen", "unseen")])
+@pytest.mark.parametrize(
+    "hard, easy",
+    [
+        ("hard", "train"),
+        ("hard_unseen", "unseen"),
+        ("dense_hard", "train"),
+        ("dense_hard_unseen", "unseen"),
+    ],
+)
 def test_hard_families_are_denser_and_have_dead_ends(hard, easy):
     for h, e in zip(layouts(hard), layouts(easy), strict=True):
         assert sum(o.kind == "trap" for o in h.obstacles) == 3
@@ -70,3 +84,31 @@ def test_hard_families_are_denser_and_have_dead_ends(hard, easy):
         assert len(scattered) > len(e.obstacles) + 5
         free_h = len(h.free_points(ROBOT_RADIUS, SPAWN_MARGIN))
         assert free_h < 0.7 * len(e.free_points(ROBOT_RADIUS, SPAWN_MARGIN))
+
+
+@pytest.mark.parametrize(
+    "dense, hard, filler",
+    [("dense_hard", "hard", "crate"), ("dense_hard_unseen", "hard_unseen", "post")],
+)
+def test_dense_families_are_hard_layouts_plus_fillers_the_robot_drives_round(dense, hard, filler):
+    """A dense layout is the hard layout of its seed with only the first scattered shapes
+    (the training family turned by a quarter-turn of its own), plus fillers; each filler
+    keeps the fill clearance from every other edge, walls included, so it never narrows a
+    gap below the robot's width."""
+    for seed in range(4):
+        d, h = (FAMILIES[f](np.random.default_rng([seed, 0]), HALF) for f in (dense, hard))
+        base = 2 + 3 + DENSE_BASE_SHAPES  # dividers, traps, first scattered shapes
+        assert [o.kind for o in d.obstacles[:base]] == [o.kind for o in h.obstacles[:base]]
+        dense_points = np.concatenate([p for o in d.obstacles[:base] for p in o.polygons])
+        hard_points = np.concatenate([p for o in h.obstacles[:base] for p in o.polygons])
+        turns = [np.linalg.matrix_power(QUARTER, k) for k in range(4)]
+        assert any(np.allclose(dense_points, hard_points @ t.T, atol=1e-5) for t in turns), seed
+        fillers = d.obstacles[base:]
+        assert len(fillers) >= 15 and {o.kind for o in fillers} == {filler}
+        for i, f in enumerate(fillers):
+            others = [o for o in d.all_obstacles if o is not f]
+            edges = np.concatenate(
+                [np.hstack([p, np.roll(p, -1, axis=0)]) for o in others for p in o.polygons]
+            )
+            gap = point_clearance(f.polygons[0], edges).min()
+            assert gap >= DENSE_FILL_CLEARANCE - 1e-6 > 2 * ROBOT_RADIUS, (seed, i, gap)
