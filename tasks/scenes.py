@@ -234,6 +234,20 @@ def _passage_keep_out(x: float, passage: float) -> list[tuple[float, float, floa
     return [(x, passage, 0.9), (x - 0.8, passage, 0.6), (x + 0.8, passage, 0.6)]
 
 
+def _traps_and_clutter(
+    rng: np.random.Generator,
+    layout: Layout,
+    keep_out: list[tuple[float, float, float]],
+    shapes: list[ShapeFn],
+    count: int,
+    spacing: float,
+) -> None:
+    """``HARD_TRAPS`` U-shaped traps, then ``count`` of ``shapes`` kept ``spacing`` apart,
+    all kept ``HARD_WALL_SPACING`` from the dividers' ``keep_out`` circles."""
+    keep_out = _scatter(rng, layout, [trap], HARD_TRAPS, keep_out, 0.3, HARD_WALL_SPACING)
+    _scatter(rng, layout, shapes, count, keep_out, spacing, HARD_WALL_SPACING)
+
+
 def _hard_base(
     rng: np.random.Generator, half_size: float, shapes: int = HARD_OBSTACLES
 ) -> tuple[Layout, list[tuple[float, float, float]]]:
@@ -248,10 +262,7 @@ def _hard_base(
         layout.obstacles.append(_walls_with_gaps(x, [(centre, NARROW_GAP)], half_size))
         keep_out += _divider_keep_out(x, half_size)
         passages += _passage_keep_out(x, centre)
-    keep_out = _scatter(
-        rng, layout, [trap], HARD_TRAPS, keep_out + passages, 0.3, HARD_WALL_SPACING
-    )
-    _scatter(rng, layout, TRAIN_SHAPES, shapes, keep_out, 0.3, HARD_WALL_SPACING)
+    _traps_and_clutter(rng, layout, keep_out + passages, TRAIN_SHAPES, shapes, 0.3)
     return layout, passages
 
 
@@ -273,10 +284,7 @@ def _hard_unseen_base(
         layout.obstacles.append(divider)
         keep_out += _divider_keep_out(x, half_size)
         passages += _passage_keep_out(x, centre)
-    keep_out = _scatter(
-        rng, layout, [trap], HARD_TRAPS, keep_out + passages, 0.3, HARD_WALL_SPACING
-    )
-    _scatter(rng, layout, UNSEEN_SHAPES, shapes, keep_out, 0.28, HARD_WALL_SPACING)
+    _traps_and_clutter(rng, layout, keep_out + passages, UNSEEN_SHAPES, shapes, 0.28)
     return layout, passages
 
 

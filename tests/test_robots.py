@@ -12,6 +12,7 @@ from hydra import compose, initialize_config_module
 from mani_skill.agents.registration import REGISTERED_AGENTS
 from omegaconf import OmegaConf
 
+import tasks
 from agents import BoxFootprint, DiskFootprint, ScoutMini
 from mcb_maniskill import episode_recording
 from mcb_maniskill.checkpoint import make_agent
@@ -19,14 +20,7 @@ from mcb_maniskill.config import EvalConfig, TrainConfig, resolve
 from mcb_maniskill.evaluation import evaluate_checkpoint
 from mcb_maniskill.hydra_app import CONFIG_MODULE, register_schema, to_object
 from mcb_maniskill.trainer import train
-from tasks import (
-    MCBNavEnv,
-    MCBNavHardDenseEnv,
-    MCBNavHardDenseUnseenEnv,
-    MCBNavHardEnv,
-    MCBNavHardUnseenEnv,
-    MCBNavUnseenEnv,
-)
+from tasks import MCBNavEnv
 from tasks.geometry import has_distant_partner, point_clearance
 from tasks.scenes import FAMILIES, layout_scale, make_layout, zoom_layout
 
@@ -93,14 +87,8 @@ def test_evaluation_and_its_recordings_use_the_run_robot(tmp_path, monkeypatch):
 
 ENVS = {
     env.LAYOUT_FAMILY: env
-    for env in (
-        MCBNavEnv,
-        MCBNavUnseenEnv,
-        MCBNavHardEnv,
-        MCBNavHardUnseenEnv,
-        MCBNavHardDenseEnv,
-        MCBNavHardDenseUnseenEnv,
-    )
+    for env in (getattr(tasks, name) for name in tasks.__all__)
+    if isinstance(env, type) and issubclass(env, MCBNavEnv)
 }
 DIVIDERS = ("divider", "corridor_divider")  # walls across the arena, open at a passage
 
