@@ -547,7 +547,10 @@ class MCBNavHardDenseEnv(MCBNavHardEnv):
       ``MCBNavHardUnseen-v1``, 2.09x and 2.43x the MCBNav pair's 0.0423 and 0.0406
       (``MCBNavHard-v0``: 1.64x). Passable clutter large enough for the 36 beams to see
       at a distance falls short: crates 20-30 cm a side give 0.0730 (1.73x, 10 layouts).
-    - SCR_CALIBRATION
+    - ``python scripts/train.py env_id=MCBNavHard-v1 method=scr seed=S total_steps=50000``
+      (seeds 0-2): SCR ends at 0.10-0.20 SR here, far from the 80 % aimed for at
+      25,000-40,000 steps, so this pair meets only the random-policy aim (v0 only the
+      other). The runs are in docs/results.md.
     """
 
     LAYOUT_FAMILY = "dense_hard"
