@@ -530,12 +530,12 @@ class MCBNavHardDenseEnv(MCBNavHardEnv):
     """
     **Task Description:**
     ``MCBNavHard-v0`` with its open floor filled: each layout keeps the dividers, traps and
-    first 10 scattered shapes of the v0 layout of its seed (``DENSE_BASE_SHAPES``), then
-    adds small crates (boxes 8-16 cm a side) until none fits, 23-30 of them, each at least
-    0.38 m from every other edge (``DENSE_FILL_CLEARANCE``, more than the robot's 0.36 m)
-    and clear of the passages and their mouths. The robot can drive round every crate, and
-    the reachable region spans all three strips; no open space wider than about a metre is
-    left. A separate version, so that the runs on ``MCBNavHard-v0`` keep their scenes.
+    first 10 scattered shapes of the v0 layout of its seed (``DENSE_BASE_SHAPES``), turned
+    by a quarter-turn of its own, then adds small crates (boxes 8-16 cm a side) until none
+    fits or 40 are placed (31-40 in the calibration's layouts), each at least 0.38 m from
+    every other edge (``DENSE_FILL_CLEARANCE``, more than the robot's 0.36 m) and clear of
+    the passages and their mouths, so the robot can drive round every crate. A separate
+    version, so that the runs on ``MCBNavHard-v0`` keep their scenes.
 
     **Randomizations:** as ``MCBNav-v0``.
 

@@ -312,7 +312,7 @@ DENSE_FILL_POOL = 8192
 floor, each at least ``DENSE_FILL_CLEARANCE`` from every edge of the layout (more than the
 robot is wide, so the robot can drive round every filler) and clear of the dividers'
 passages and their mouths. Fillers stop when none of ``DENSE_FILL_POOL`` random places
-fits one: the floor is full, and no open space wider than about a metre remains."""
+fits one (the floor is full) or ``DENSE_FILL`` are placed."""
 
 
 def crate(rng: np.random.Generator) -> tuple[list[np.ndarray], float]:
