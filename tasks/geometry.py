@@ -61,8 +61,7 @@ class Layout:
 
     def segments(self) -> np.ndarray:
         """All polygon edges as a float32 ``[S, 4]`` array of ``(x0, y0, x1, y1)``."""
-        rows = [np.hstack([p, np.roll(p, -1, axis=0)]) for p in self.polygons()]
-        return np.concatenate(rows).astype(np.float32)
+        return polygon_edges(self.polygons()).astype(np.float32)
 
     def free_points(
         self, robot_radius: float, spawn_margin: float, resolution: float = 0.05
@@ -119,6 +118,12 @@ class Layout:
         largest = np.argmax(np.bincount(labels.ravel())[1:]) + 1
         keep = (labels.ravel() == largest) & (clearance >= keep_at)
         return grid[keep].astype(np.float32)
+
+
+def polygon_edges(polygons: list[np.ndarray]) -> np.ndarray:
+    """The edges of closed polygons ``[V_i, 2]`` as one ``[S, 4]`` array of ``(x0, y0, x1,
+    y1)`` rows, in the polygons' dtype."""
+    return np.concatenate([np.hstack([p, np.roll(p, -1, axis=0)]) for p in polygons])
 
 
 def has_distant_partner(points: np.ndarray, distance: float, directions: int = 64) -> np.ndarray:

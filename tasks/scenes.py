@@ -29,6 +29,7 @@ from .geometry import (
     convex_hull_2d,
     point_clearance,
     points_in_convex,
+    polygon_edges,
     regular_polygon,
     transform_polygon,
 )
@@ -349,8 +350,7 @@ def _fill(
         i = int(np.argmax(fits))
         polys = [transform_polygon(p, *centres[i], rng.uniform(-np.pi, np.pi)) for p in local]
         layout.obstacles.append(Obstacle(polys, kind=shape.__name__))
-        edges = np.concatenate([np.hstack([p, np.roll(p, -1, axis=0)]) for p in polys])
-        clearance = np.minimum(clearance, point_clearance(centres, edges))
+        clearance = np.minimum(clearance, point_clearance(centres, polygon_edges(polys)))
 
 
 def dense_hard_layout(rng: np.random.Generator, half_size: float = 2.5) -> Layout:

@@ -13,7 +13,7 @@ import pytest
 import torch
 
 import tasks  # noqa: F401  (registers MCBNav-v0 and MCBNavUnseen-v0)
-from tasks.geometry import Layout, point_clearance
+from tasks.geometry import Layout, point_clearance, polygon_edges
 
 ROBOT_RADIUS = 0.18
 
@@ -84,8 +84,7 @@ class Nav:
     @staticmethod
     def obstacle_segments(layout: Layout) -> np.ndarray:
         """Edges of the layout's obstacles, arena walls excluded, as ``[S, 4]``."""
-        polys = [p for o in layout.obstacles for p in o.polygons]
-        return np.concatenate([np.hstack([p, np.roll(p, -1, axis=0)]) for p in polys])
+        return polygon_edges([p for o in layout.obstacles for p in o.polygons])
 
     @staticmethod
     def path_clearance(a: np.ndarray, b: np.ndarray, segments: np.ndarray) -> float:

@@ -21,7 +21,7 @@ from mcb_maniskill.evaluation import evaluate_checkpoint
 from mcb_maniskill.hydra_app import CONFIG_MODULE, register_schema, to_object
 from mcb_maniskill.trainer import train
 from tasks import MCBNavEnv
-from tasks.geometry import has_distant_partner, point_clearance
+from tasks.geometry import has_distant_partner, point_clearance, polygon_edges
 from tasks.scenes import FAMILIES, layout_scale, make_layout, zoom_layout
 
 FOOTPRINTS = {
@@ -115,8 +115,10 @@ def narrow_passages(layout) -> list[float]:
     least distance between two of its pieces that do not touch (vertex to edge)."""
 
     def distance(a, b):
-        edges = [np.hstack([p, np.roll(p, -1, axis=0)]) for p in (a, b)]
-        return min(point_clearance(a, edges[1]).min(), point_clearance(b, edges[0]).min())
+        return min(
+            point_clearance(a, polygon_edges([b])).min(),
+            point_clearance(b, polygon_edges([a])).min(),
+        )
 
     return [  # pieces that touch are one wall
         min(
@@ -178,7 +180,7 @@ def test_every_family_stays_solvable_for_every_robot(robot, family):
     assert footprint.gap(xy, yaw, rows, valid).min() > 0
     scale = layout_scale(footprint.bounding_radius, family)
     dividers = [o for o in layout.obstacles if o.kind in DIVIDERS]
-    assert len(dividers) == (1 if family == "train" else 0 if family == "unseen" else 2)
+    assert len(dividers) == {"train": 1, "unseen": 0}.get(family, 2)  # hard families: 2
     for divider in dividers:
         points = np.concatenate(divider.polygons)
         axis = int(np.argmin(np.ptp(points, axis=0)))  # across the divider

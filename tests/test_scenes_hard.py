@@ -8,7 +8,7 @@ import itertools
 import numpy as np
 import pytest
 
-from tasks.geometry import has_distant_partner, point_clearance
+from tasks.geometry import has_distant_partner, point_clearance, polygon_edges
 from tasks.scenes import DENSE_BASE_SHAPES, DENSE_FILL_CLEARANCE, FAMILIES, NARROW_GAP
 
 ROBOT_RADIUS, SPAWN_MARGIN, HALF = 0.18, 0.12, 3.5
@@ -107,8 +107,6 @@ def test_dense_families_are_hard_layouts_plus_fillers_the_robot_drives_round(den
         assert len(fillers) >= 15 and {o.kind for o in fillers} == {filler}
         for i, f in enumerate(fillers):
             others = [o for o in d.all_obstacles if o is not f]
-            edges = np.concatenate(
-                [np.hstack([p, np.roll(p, -1, axis=0)]) for o in others for p in o.polygons]
-            )
+            edges = polygon_edges([p for o in others for p in o.polygons])
             gap = point_clearance(f.polygons[0], edges).min()
             assert gap >= DENSE_FILL_CLEARANCE - 1e-6 > 2 * ROBOT_RADIUS, (seed, i, gap)
