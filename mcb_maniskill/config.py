@@ -24,6 +24,7 @@ ENV_PAIRS: dict[str, tuple[str, str]] = {
     "MCBNav": ("MCBNav-v0", "MCBNavUnseen-v0"),
     "MCBNavHard": ("MCBNavHard-v0", "MCBNavHardUnseen-v0"),
     "MCBNavHardV1": ("MCBNavHard-v1", "MCBNavHardUnseen-v1"),
+    "MCBNavHardV2": ("MCBNavHard-v2", "MCBNavHardUnseen-v2"),
 }
 """Task pairs: name -> (training family, unseen family). A run trains on one env id and
 is evaluated on env ids of the same pair (by default both)."""

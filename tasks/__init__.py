@@ -1,6 +1,6 @@
 """ManiSkill navigation tasks; importing this package registers MCBNav-v0,
-MCBNavUnseen-v0, MCBNavHard-v0, MCBNavHardUnseen-v0, MCBNavHard-v1 and
-MCBNavHardUnseen-v1."""
+MCBNavUnseen-v0 and the hard pairs MCBNavHard-v0 / MCBNavHardUnseen-v0, MCBNavHard-v1 /
+MCBNavHardUnseen-v1 and MCBNavHard-v2 / MCBNavHardUnseen-v2."""
 
 import agents  # noqa: F401  (registers the robots the tasks use)
 
@@ -11,6 +11,8 @@ from .mcb_nav import (
     MCBNavHardDenseUnseenEnv,
     MCBNavHardEnv,
     MCBNavHardUnseenEnv,
+    MCBNavHardWideEnv,
+    MCBNavHardWideUnseenEnv,
     MCBNavUnseenEnv,
 )
 
@@ -21,5 +23,7 @@ __all__ = [
     "MCBNavHardDenseUnseenEnv",
     "MCBNavHardEnv",
     "MCBNavHardUnseenEnv",
+    "MCBNavHardWideEnv",
+    "MCBNavHardWideUnseenEnv",
     "MCBNavUnseenEnv",
 ]

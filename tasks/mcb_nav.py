@@ -495,7 +495,7 @@ class MCBNavHardEnv(MCBNavEnv):
       random policy collides 0.0695 times per step here and 0.0832 on
       ``MCBNavHardUnseen-v0``, against 0.0423 and 0.0406 on ``MCBNav-v0`` and
       ``MCBNavUnseen-v0`` (1.64x and 2.05x: this family is short of the 2x aimed for;
-      ``MCBNavHard-v1`` meets it);
+      ``MCBNavHard-v1`` meets it, ``MCBNavHard-v2`` comes close);
     - ``python scripts/train.py env_id=MCBNavHard-v0 method=scr seed=S total_steps=50000``:
       SCR first reaches 80 % SR on this family at 25,000-50,000 steps (39,700 on average)
       for 8 of seeds 0-9, and seeds 5 and 8 not within 50,000, against 10,000-17,500 on
@@ -571,3 +571,46 @@ class MCBNavHardDenseUnseenEnv(MCBNavHardUnseenEnv):
     """
 
     LAYOUT_FAMILY = "dense_hard_unseen"
+
+
+@register_env("MCBNavHard-v2", max_episode_steps=MAX_EPISODE_STEPS)
+class MCBNavHardWideEnv(MCBNavHardDenseEnv):
+    """
+    **Task Description:**
+    ``MCBNavHard-v1`` with wider gaps round its crates: each crate keeps at least 0.42 m
+    from every other edge (``WIDE_FILL_CLEARANCE``) instead of 0.38 m, so fewer fit (23-31
+    in the calibration's layouts, against v1's 31-40). The dividers, traps, first 10
+    scattered shapes and quarter-turn are v1's. A separate version, so that the runs on
+    ``MCBNavHard-v1`` keep their scenes.
+
+    **Randomizations:** as ``MCBNav-v0``.
+
+    **Success Conditions:** as ``MCBNav-v0``.
+
+    **Calibration** (CPU, 2026-12-17):
+    - ``python scripts/random_collisions.py --layouts 20 --steps 2000``: a uniformly
+      random policy collides 0.0836 times per step here and 0.0893 on
+      ``MCBNavHardUnseen-v2``, 1.98x and 2.20x the MCBNav pair's (v1: 2.09x and 2.43x).
+    - ``python scripts/train.py env_id=MCBNavHard-v2 method=scr seed=S total_steps=100000``
+      (seeds 0-2): SCR is at 0.24-0.36 SR at 50,000 steps and ends at 0.36-0.40 after
+      100,000, never reaching 50 %. So the wider gaps help learning a little (v1:
+      0.10-0.20 at 50,000) and lower the random-policy rate below 2x: this pair meets
+      neither aim. The runs are in docs/results.md.
+    """
+
+    LAYOUT_FAMILY = "wide_dense_hard"
+
+
+@register_env("MCBNavHardUnseen-v2", max_episode_steps=MAX_EPISODE_STEPS)
+class MCBNavHardWideUnseenEnv(MCBNavHardDenseUnseenEnv):
+    """
+    **Task Description:**
+    The unseen family of the v2 hard pair: ``MCBNavHardUnseen-v1`` with each post at
+    least 0.42 m from every other edge (``WIDE_FILL_CLEARANCE``).
+
+    **Randomizations:** as ``MCBNav-v0``.
+
+    **Success Conditions:** as ``MCBNav-v0``.
+    """
+
+    LAYOUT_FAMILY = "wide_dense_hard_unseen"

@@ -19,6 +19,7 @@ zooms a family for larger bases (:func:`layout_scale`).
 from __future__ import annotations
 
 from collections.abc import Callable
+from functools import partial
 
 import numpy as np
 
@@ -308,12 +309,15 @@ DENSE_BASE_SHAPES = 10
 DENSE_FILL = 40
 DENSE_FILL_CLEARANCE = 0.38
 DENSE_FILL_POOL = 8192
+WIDE_FILL_CLEARANCE = 0.42
 """The dense hard families (``MCBNavHard-v1``): the hard layout with only its first
 ``DENSE_BASE_SHAPES`` scattered shapes, then up to ``DENSE_FILL`` small fillers on its open
 floor, each at least ``DENSE_FILL_CLEARANCE`` from every edge of the layout (more than the
 robot is wide, so the robot can drive round every filler) and clear of the dividers'
 passages and their mouths. Fillers stop when none of ``DENSE_FILL_POOL`` random places
-fits one (the floor is full) or ``DENSE_FILL`` are placed."""
+fits one (the floor is full) or ``DENSE_FILL`` are placed. ``MCBNavHard-v2`` fills the
+same way with ``WIDE_FILL_CLEARANCE``, so fewer fillers fit and the gaps round them are
+wider."""
 
 
 def crate(rng: np.random.Generator) -> tuple[list[np.ndarray], float]:
@@ -327,9 +331,10 @@ def _fill(
     layout: Layout,
     shape: ShapeFn,
     passages: list[tuple[float, float, float]],
+    gap: float,
 ) -> None:
-    """Add up to ``DENSE_FILL`` shapes where their bounding circle keeps
-    ``DENSE_FILL_CLEARANCE`` from every edge of ``layout`` (measured exactly, unlike
+    """Add up to ``DENSE_FILL`` shapes where their bounding circle keeps ``gap`` metres
+    from every edge of ``layout`` (measured exactly, unlike
     :func:`_scatter`'s bounding circles, so fillers reach into the gaps between shapes),
     outside every obstacle and clear of the ``passages`` circles.
 
@@ -344,7 +349,7 @@ def _fill(
         clearance[points_in_convex(centres, poly)] = -np.inf
     for _ in range(DENSE_FILL):
         local, radius = shape(rng)
-        fits = (clearance >= radius + DENSE_FILL_CLEARANCE) & (passage_gap >= radius)
+        fits = (clearance >= radius + gap) & (passage_gap >= radius)
         if not fits.any():
             return
         i = int(np.argmax(fits))
@@ -353,22 +358,27 @@ def _fill(
         clearance = np.minimum(clearance, point_clearance(centres, polygon_edges(polys)))
 
 
-def dense_hard_layout(rng: np.random.Generator, half_size: float = 2.5) -> Layout:
+def dense_hard_layout(
+    rng: np.random.Generator, half_size: float = 2.5, gap: float = DENSE_FILL_CLEARANCE
+) -> Layout:
     """A hard training layout with only its first ``DENSE_BASE_SHAPES`` scattered shapes
-    (drawn as :func:`hard_layout` draws them) and small crates on its open floor, turned
-    by a quarter-turn of its own."""
+    (drawn as :func:`hard_layout` draws them) and small crates on its open floor, each
+    ``gap`` metres from every other edge, turned by a quarter-turn of its own."""
     layout, passages = _hard_base(rng, half_size, DENSE_BASE_SHAPES)
     quarter_turns = int(rng.integers(4))
-    _fill(rng, layout, crate, passages)
+    _fill(rng, layout, crate, passages, gap)
     _rotate_layout(layout, quarter_turns)
     return layout
 
 
-def dense_hard_unseen_layout(rng: np.random.Generator, half_size: float = 2.5) -> Layout:
+def dense_hard_unseen_layout(
+    rng: np.random.Generator, half_size: float = 2.5, gap: float = DENSE_FILL_CLEARANCE
+) -> Layout:
     """A hard unseen layout with only its first ``DENSE_BASE_SHAPES`` scattered shapes
-    (drawn as :func:`hard_unseen_layout` draws them) and small posts on its open floor."""
+    (drawn as :func:`hard_unseen_layout` draws them) and small posts on its open floor,
+    each ``gap`` metres from every other edge."""
     layout, passages = _hard_unseen_base(rng, half_size, DENSE_BASE_SHAPES)
-    _fill(rng, layout, post, passages)
+    _fill(rng, layout, post, passages, gap)
     return layout
 
 
@@ -379,6 +389,8 @@ FAMILIES: dict[str, Callable[[np.random.Generator, float], Layout]] = {
     "hard_unseen": hard_unseen_layout,
     "dense_hard": dense_hard_layout,
     "dense_hard_unseen": dense_hard_unseen_layout,
+    "wide_dense_hard": partial(dense_hard_layout, gap=WIDE_FILL_CLEARANCE),
+    "wide_dense_hard_unseen": partial(dense_hard_unseen_layout, gap=WIDE_FILL_CLEARANCE),
 }
 
 DESIGN_RADII: dict[str, float] = {
@@ -388,6 +400,8 @@ DESIGN_RADII: dict[str, float] = {
     "hard_unseen": 0.18,
     "dense_hard": 0.18,
     "dense_hard_unseen": 0.18,
+    "wide_dense_hard": 0.18,
+    "wide_dense_hard_unseen": 0.18,
 }
 """Per family, the bounding radius in metres of the largest base it is drawn for. The
 training and unseen families: rect_base's 0.40 m x 0.30 m box (0.25 m). The hard families:

@@ -22,6 +22,8 @@ FAMILY_OF = {
     "MCBNavHardUnseen-v0": "hard_unseen",
     "MCBNavHard-v1": "dense_hard",
     "MCBNavHardUnseen-v1": "dense_hard_unseen",
+    "MCBNavHard-v2": "wide_dense_hard",
+    "MCBNavHardUnseen-v2": "wide_dense_hard_unseen",
 }
 ROBOT_DIAMETER = 0.36
 HALF_SIZE = MCBNavEnv.ARENA_HALF_SIZE  # the layouts the envs build
@@ -84,6 +86,7 @@ def test_unseen_family_uses_other_obstacle_kinds(twins):
     # the hard pair shares only its U-shaped dead ends
     assert seen["hard"] & seen["hard_unseen"] == {"trap"}, seen
     assert seen["dense_hard"] & seen["dense_hard_unseen"] == {"trap"}, seen
+    assert seen["wide_dense_hard"] & seen["wide_dense_hard_unseen"] == {"trap"}, seen
     for env_id, (env, _) in twins.items():
         assert kinds(env.unwrapped.layouts[0]) <= seen[FAMILY_OF[env_id]]
 
