@@ -592,7 +592,7 @@ class MCBNavHardWideEnv(MCBNavHardDenseEnv):
       random policy collides 0.0836 times per step here and 0.0893 on
       ``MCBNavHardUnseen-v2``, 1.98x and 2.20x the MCBNav pair's (v1: 2.09x and 2.43x).
     - ``python scripts/train.py env_id=MCBNavHard-v2 method=scr seed=S total_steps=100000``
-      (seeds 0-2): SCR is at 0.24-0.36 SR at 50,000 steps and ends at 0.36-0.40 after
+      (seeds 0-2): SCR is at 0.24-0.36 SR at 50,000 steps and ends at 0.36-0.44 after
       100,000, never reaching 50 %. So the wider gaps help learning a little (v1:
       0.10-0.20 at 50,000) and lower the random-policy rate below 2x: this pair meets
       neither aim. The runs are in docs/results.md.
