@@ -593,9 +593,8 @@ class MCBNavHardWideEnv(MCBNavHardDenseEnv):
       ``MCBNavHardUnseen-v2``, 1.98x and 2.20x the MCBNav pair's (v1: 2.09x and 2.43x).
     - ``python scripts/train.py env_id=MCBNavHard-v2 method=scr seed=S total_steps=100000``
       (seeds 0-2): SCR is at 0.24-0.36 SR at 50,000 steps and ends at 0.36-0.44 after
-      100,000, never reaching 50 %. So the wider gaps help learning a little (v1:
-      0.10-0.20 at 50,000) and lower the random-policy rate below 2x: this pair meets
-      neither aim. The runs are in docs/results.md.
+      100,000, never reaching 50 % (v1: 0.10-0.20 at 50,000). With its random-policy rate
+      just below 2x, this pair meets neither aim. The runs are in docs/results.md.
     """
 
     LAYOUT_FAMILY = "wide_dense_hard"
