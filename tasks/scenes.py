@@ -8,8 +8,8 @@ concave blobs, thin walls, small posts), is denser, and its narrow passage is a 
 corridor between two parallel walls.
 
 The hard families (``MCBNavHard-v0``) add a second divider, U-shaped dead ends and more
-clutter; their dense versions (``MCBNavHard-v1``) fill the open floor of a hard layout
-with small shapes the robot can drive round.
+clutter; their dense versions (``MCBNavHard-v1``, and ``MCBNavHard-v2`` with wider gaps)
+fill the open floor of a hard layout with small shapes the robot can drive round.
 
 Each family is drawn for bases up to a design radius (:data:`DESIGN_RADII`): rect_base's
 for the training and unseen families, TurtleBot2's for the hard ones; :func:`make_layout`

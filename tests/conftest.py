@@ -12,7 +12,7 @@ import numpy as np
 import pytest
 import torch
 
-import tasks  # noqa: F401  (registers MCBNav-v0 and MCBNavUnseen-v0)
+import tasks  # noqa: F401  (registers the navigation tasks)
 from tasks.geometry import Layout, point_clearance, polygon_edges
 
 ROBOT_RADIUS = 0.18
