@@ -1,6 +1,7 @@
 """ManiSkill navigation tasks; importing this package registers MCBNav-v0,
 MCBNavUnseen-v0 and the hard pairs MCBNavHard-v0 / MCBNavHardUnseen-v0, MCBNavHard-v1 /
-MCBNavHardUnseen-v1 and MCBNavHard-v2 / MCBNavHardUnseen-v2."""
+MCBNavHardUnseen-v1, MCBNavHard-v2 / MCBNavHardUnseen-v2 and MCBNavHard-v3 /
+MCBNavHardUnseen-v3."""
 
 import agents  # noqa: F401  (registers the robots the tasks use)
 
@@ -10,6 +11,8 @@ from .mcb_nav import (
     MCBNavHardDenseEnv,
     MCBNavHardDenseUnseenEnv,
     MCBNavHardEnv,
+    MCBNavHardTightEnv,
+    MCBNavHardTightUnseenEnv,
     MCBNavHardUnseenEnv,
     MCBNavHardWideEnv,
     MCBNavHardWideUnseenEnv,
@@ -22,6 +25,8 @@ __all__ = [
     "MCBNavHardDenseEnv",
     "MCBNavHardDenseUnseenEnv",
     "MCBNavHardEnv",
+    "MCBNavHardTightEnv",
+    "MCBNavHardTightUnseenEnv",
     "MCBNavHardUnseenEnv",
     "MCBNavHardWideEnv",
     "MCBNavHardWideUnseenEnv",

@@ -20,7 +20,7 @@ from mani_skill.utils.structs.types import GPUMemoryConfig, SimConfig
 
 from agents import MobileBase
 
-from .geometry import Layout, has_distant_partner, prism_mesh
+from .geometry import Layout, has_distant_partner, point_clearance, prism_mesh
 from .lidar import SegmentPlanes, cast_rays
 from .scenes import layout_scale, make_layout
 
@@ -148,6 +148,7 @@ class MCBNavEnv(BaseEnv):
     GOAL_RADIUS = 0.3
     MIN_START_GOAL_DISTANCE = 3.5
     SPAWN_MARGIN = 0.12
+    START_GAP_MAX = float("inf")
     MAX_SPAWN_POINTS = 1024
     SUCCESS_REWARD = 10.0
     COLLISION_REWARD = -10.0
@@ -235,7 +236,7 @@ class MCBNavEnv(BaseEnv):
             free = layout.free_points(radius, self.SPAWN_MARGIN)
             if len(free) > self.MAX_SPAWN_POINTS:
                 free = free[rng.choice(len(free), self.MAX_SPAWN_POINTS, replace=False)]
-            spawn_rows.append(self._spawn_pairs(free, i))
+            spawn_rows.append(self._spawn_pairs(free, layout, i))
             self.layouts.append(layout)
             self._build_layout_actor(layout, i)
             self._log_build(i + 1, start)
@@ -245,7 +246,7 @@ class MCBNavEnv(BaseEnv):
         )
         self.segment_planes = SegmentPlanes.from_rows(self.segments, self.segment_valid)
         spawn, self.spawn_valid = _pad(spawn_rows, 3, self.device)
-        self.spawn_xy, self.spawn_has_partner = spawn[..., :2], spawn[..., 2] > 0
+        self.spawn_xy, self.spawn_can_start = spawn[..., :2], spawn[..., 2] > 0
         beams = torch.arange(self.num_beams, device=self.device) * (2 * torch.pi / self.num_beams)
         self.beam_angles = beams
         n = self.num_envs
@@ -264,16 +265,21 @@ class MCBNavEnv(BaseEnv):
             elapsed = time.perf_counter() - start
             log.info("%s: built %d of %d layouts (%.1f s)", self.LAYOUT_FAMILY, built, n, elapsed)
 
-    def _spawn_pairs(self, free: np.ndarray, env_index: int) -> np.ndarray:
-        """Spawn points ``[F, 3]``: x, y and whether a goal at least the minimum distance
-        away exists; raises if the layout leaves no such start/goal pair."""
-        has_partner = has_distant_partner(free, self.MIN_START_GOAL_DISTANCE)
-        if not has_partner.any():
+    def _spawn_pairs(self, free: np.ndarray, layout: Layout, env_index: int) -> np.ndarray:
+        """Spawn points ``[F, 3]``: x, y and whether the point may start an episode: a goal
+        at least the minimum distance away exists and the footprint's gap to the nearest
+        edge is at most ``START_GAP_MAX``; raises if the layout leaves no such start."""
+        can_start = has_distant_partner(free, self.MIN_START_GOAL_DISTANCE)
+        if np.isfinite(self.START_GAP_MAX):
+            gap = point_clearance(free, layout.segments()) - self.agent.footprint.bounding_radius
+            can_start &= gap <= self.START_GAP_MAX
+        if not can_start.any():
             raise ValueError(
                 f"layout {env_index} (seed {self.layout_seed}, offset {self.layout_offset}) "
-                f"leaves no collision-free start/goal pair {self.MIN_START_GOAL_DISTANCE} m apart"
+                f"leaves no collision-free start within {self.START_GAP_MAX} m of an edge "
+                f"with a goal {self.MIN_START_GOAL_DISTANCE} m away"
             )
-        return np.c_[free, has_partner.astype(np.float32)]
+        return np.c_[free, can_start.astype(np.float32)]
 
     def _build_layout_actor(self, layout: Layout, env_index: int) -> None:
         builder = self.scene.create_actor_builder()
@@ -300,7 +306,7 @@ class MCBNavEnv(BaseEnv):
 
     def _initialize_episode(self, env_idx: torch.Tensor, options: dict):
         b = len(env_idx)
-        start = torch.multinomial(self.spawn_has_partner[env_idx].float(), 1).squeeze(1)
+        start = torch.multinomial(self.spawn_can_start[env_idx].float(), 1).squeeze(1)
         start_xy = self.spawn_xy[env_idx, start]
         far = (self.spawn_xy[env_idx] - start_xy[:, None]).norm(
             dim=-1
@@ -613,3 +619,36 @@ class MCBNavHardWideUnseenEnv(MCBNavHardDenseUnseenEnv):
     """
 
     LAYOUT_FAMILY = "wide_dense_hard_unseen"
+
+
+@register_env("MCBNavHard-v3", max_episode_steps=MAX_EPISODE_STEPS)
+class MCBNavHardTightEnv(MCBNavHardEnv):
+    """
+    **Task Description:**
+    ``MCBNavHard-v0``'s layouts with every episode starting in clutter: a start is drawn
+    only where the footprint's gap to the nearest obstacle or wall edge is at most
+    0.15 m (``START_GAP_MAX``; at least the 4 cm ``SPAWN_MARGIN``). Goals are drawn as in
+    ``MCBNav-v0``. A separate version, so that the runs on ``MCBNavHard-v0`` keep their
+    starts.
+
+    **Randomizations:** as ``MCBNav-v0``, with starts restricted as above.
+
+    **Success Conditions:** as ``MCBNav-v0``.
+    """
+
+    START_GAP_MAX = 0.15
+
+
+@register_env("MCBNavHardUnseen-v3", max_episode_steps=MAX_EPISODE_STEPS)
+class MCBNavHardTightUnseenEnv(MCBNavHardUnseenEnv):
+    """
+    **Task Description:**
+    The unseen family of the v3 hard pair: ``MCBNavHardUnseen-v0``'s layouts with starts
+    restricted as in ``MCBNavHard-v3``.
+
+    **Randomizations:** as ``MCBNavHard-v3``.
+
+    **Success Conditions:** as ``MCBNav-v0``.
+    """
+
+    START_GAP_MAX = 0.15

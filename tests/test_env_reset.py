@@ -24,6 +24,8 @@ FAMILY_OF = {
     "MCBNavHardUnseen-v1": "dense_hard_unseen",
     "MCBNavHard-v2": "wide_dense_hard",
     "MCBNavHardUnseen-v2": "wide_dense_hard_unseen",
+    "MCBNavHard-v3": "hard",
+    "MCBNavHardUnseen-v3": "hard_unseen",
 }
 ROBOT_DIAMETER = 0.36
 HALF_SIZE = MCBNavEnv.ARENA_HALF_SIZE  # the layouts the envs build
@@ -89,6 +91,33 @@ def test_unseen_family_uses_other_obstacle_kinds(twins):
     assert seen["wide_dense_hard"] & seen["wide_dense_hard_unseen"] == {"trap"}, seen
     for env_id, (env, _) in twins.items():
         assert kinds(env.unwrapped.layouts[0]) <= seen[FAMILY_OF[env_id]]
+
+
+@pytest.mark.parametrize(
+    ("tight", "loose"),
+    [("MCBNavHard-v3", "MCBNavHard-v0"), ("MCBNavHardUnseen-v3", "MCBNavHardUnseen-v0")],
+)
+def test_tight_starts_lie_near_an_edge_of_the_same_layout(twins, tight, loose):
+    env, reference = twins[tight][0].unwrapped, twins[loose][0].unwrapped
+    assert torch.equal(env.segments, reference.segments)  # v0's layout, v0's goals
+    assert np.isfinite(env.START_GAP_MAX) and not np.isfinite(reference.START_GAP_MAX)
+    gaps = {}
+    for name, e in (("tight", twins[tight][0]), ("loose", twins[loose][0])):
+        gaps[name] = []
+        for seed in range(30):
+            e.reset(seed=seed)
+            gaps[name].append(e.unwrapped.footprint_gap().item())
+    assert env.SPAWN_MARGIN - 0.01 <= min(gaps["tight"])
+    assert max(gaps["tight"]) <= env.START_GAP_MAX + 0.01
+    assert max(gaps["loose"]) > env.START_GAP_MAX + 0.05  # v0 starts in the open too
+
+
+def test_a_layout_with_no_tight_start_is_refused():
+    class Open(MCBNavEnv):
+        START_GAP_MAX = -1.0  # no collision-free spawn point is this close to an edge
+
+    with pytest.raises(ValueError, match=r"no collision-free start within -1.0 m of an edge"):
+        Open(num_envs=1, obs_mode="state", sim_backend="physx_cpu", render_backend="none")
 
 
 def narrow_passage(layout: Layout) -> tuple[np.ndarray, np.ndarray]:
