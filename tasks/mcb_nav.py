@@ -501,7 +501,7 @@ class MCBNavHardEnv(MCBNavEnv):
       random policy collides 0.0695 times per step here and 0.0832 on
       ``MCBNavHardUnseen-v0``, against 0.0423 and 0.0406 on ``MCBNav-v0`` and
       ``MCBNavUnseen-v0`` (1.64x and 2.05x: this family is short of the 2x aimed for;
-      ``MCBNavHard-v1`` meets it, ``MCBNavHard-v2`` comes close);
+      ``MCBNavHard-v1`` and ``MCBNavHard-v3`` meet it, ``MCBNavHard-v2`` comes close);
     - ``python scripts/train.py env_id=MCBNavHard-v0 method=scr seed=S total_steps=50000``:
       SCR first reaches 80 % SR on this family at 25,000-50,000 steps (39,700 on average)
       for 8 of seeds 0-9, and seeds 5 and 8 not within 50,000, against 10,000-17,500 on
@@ -627,13 +627,24 @@ class MCBNavHardTightEnv(MCBNavHardEnv):
     **Task Description:**
     ``MCBNavHard-v0``'s layouts with every episode starting in clutter: a start is drawn
     only where the footprint's gap to the nearest obstacle or wall edge is at most
-    0.15 m (``START_GAP_MAX``; at least the 4 cm ``SPAWN_MARGIN``). Goals are drawn as in
-    ``MCBNav-v0``. A separate version, so that the runs on ``MCBNavHard-v0`` keep their
-    starts.
+    0.15 m (``START_GAP_MAX``; at least the 4 cm ``SPAWN_MARGIN``), about half of the
+    collision-free spawn points. Goals are drawn as in ``MCBNav-v0``. A separate version,
+    so that the runs on ``MCBNavHard-v0`` keep their starts.
 
     **Randomizations:** as ``MCBNav-v0``, with starts restricted as above.
 
     **Success Conditions:** as ``MCBNav-v0``.
+
+    **Calibration** (CPU, 2026-12-17):
+    - ``python scripts/random_collisions.py --layouts 20 --steps 2000``: a uniformly
+      random policy collides 0.0866 times per step here and 0.0963 on
+      ``MCBNavHardUnseen-v3``, 2.05x and 2.37x the MCBNav pair's 0.0423 and 0.0406
+      (``MCBNavHard-v0``, the same layouts with starts anywhere: 1.64x and 2.05x). A random
+      policy's episodes last about 12 steps, so its rate measures the clutter round the
+      start.
+    - ``python scripts/train.py env_id=MCBNavHard-v3 method=scr seed=S total_steps=50000``
+      (seeds 0-4): SCR_STEPS_PLACEHOLDER
+      The runs are in docs/results.md.
     """
 
     START_GAP_MAX = 0.15
