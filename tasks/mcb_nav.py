@@ -274,10 +274,11 @@ class MCBNavEnv(BaseEnv):
             gap = point_clearance(free, layout.segments()) - self.agent.footprint.bounding_radius
             can_start &= gap <= self.START_GAP_MAX
         if not can_start.any():
+            tight = f" with the start within {self.START_GAP_MAX} m of an edge"
             raise ValueError(
                 f"layout {env_index} (seed {self.layout_seed}, offset {self.layout_offset}) "
-                f"leaves no collision-free start within {self.START_GAP_MAX} m of an edge "
-                f"with a goal {self.MIN_START_GOAL_DISTANCE} m away"
+                f"leaves no collision-free start/goal pair {self.MIN_START_GOAL_DISTANCE} m "
+                f"apart{tight if np.isfinite(self.START_GAP_MAX) else ''}"
             )
         return np.c_[free, can_start.astype(np.float32)]
 

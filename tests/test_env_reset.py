@@ -116,7 +116,8 @@ def test_a_layout_with_no_tight_start_is_refused():
     class Open(MCBNavEnv):
         START_GAP_MAX = -1.0  # no collision-free spawn point is this close to an edge
 
-    with pytest.raises(ValueError, match=r"no collision-free start within -1.0 m of an edge"):
+    message = r"no collision-free start/goal pair 3.5 m apart with the start within -1.0 m"
+    with pytest.raises(ValueError, match=message):
         Open(num_envs=1, obs_mode="state", sim_backend="physx_cpu", render_backend="none")
 
 
