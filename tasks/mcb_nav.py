@@ -644,8 +644,11 @@ class MCBNavHardTightEnv(MCBNavHardEnv):
       policy's episodes last about 12 steps, so its rate measures the clutter round the
       start.
     - ``python scripts/train.py env_id=MCBNavHard-v3 method=scr seed=S total_steps=50000``
-      (seeds 0-4): SCR_STEPS_PLACEHOLDER
-      The runs are in docs/results.md.
+      (seeds 0-4): SCR first reaches 80 % SR on this family at 35,000, 47,500 and 37,500
+      steps for seeds 0, 2 and 3, and seeds 1 and 4 not within 50,000 (best 0.78 and
+      0.74); on ``MCBNavHard-v0`` the same seeds took 25,000-50,000 and all arrived. So this
+      pair meets the random-policy aim and, like v0, the 25,000-40,000-step aim only on
+      average over the runs that arrive. The runs are in docs/results.md.
     """
 
     START_GAP_MAX = 0.15
