@@ -270,15 +270,16 @@ class MCBNavEnv(BaseEnv):
         at least the minimum distance away exists and the footprint's gap to the nearest
         edge is at most ``START_GAP_MAX``; raises if the layout leaves no such start."""
         can_start = has_distant_partner(free, self.MIN_START_GOAL_DISTANCE)
+        tight = ""
         if np.isfinite(self.START_GAP_MAX):
             gap = point_clearance(free, layout.segments()) - self.agent.footprint.bounding_radius
             can_start &= gap <= self.START_GAP_MAX
-        if not can_start.any():
             tight = f" with the start within {self.START_GAP_MAX} m of an edge"
+        if not can_start.any():
             raise ValueError(
                 f"layout {env_index} (seed {self.layout_seed}, offset {self.layout_offset}) "
                 f"leaves no collision-free start/goal pair {self.MIN_START_GOAL_DISTANCE} m "
-                f"apart{tight if np.isfinite(self.START_GAP_MAX) else ''}"
+                f"apart{tight}"
             )
         return np.c_[free, can_start.astype(np.float32)]
 

@@ -93,6 +93,15 @@ def test_unseen_family_uses_other_obstacle_kinds(twins):
         assert kinds(env.unwrapped.layouts[0]) <= seen[FAMILY_OF[env_id]]
 
 
+def start_gaps(env, episodes: int = 30) -> list[float]:
+    """The footprint's gap to the nearest edge at the start of each of ``episodes`` resets."""
+    gaps = []
+    for seed in range(episodes):
+        env.reset(seed=seed)
+        gaps.append(env.unwrapped.footprint_gap().item())
+    return gaps
+
+
 @pytest.mark.parametrize(
     ("tight", "loose"),
     [("MCBNavHard-v3", "MCBNavHard-v0"), ("MCBNavHardUnseen-v3", "MCBNavHardUnseen-v0")],
@@ -101,15 +110,10 @@ def test_tight_starts_lie_near_an_edge_of_the_same_layout(twins, tight, loose):
     env, reference = twins[tight][0].unwrapped, twins[loose][0].unwrapped
     assert torch.equal(env.segments, reference.segments)  # v0's layout, v0's goals
     assert np.isfinite(env.START_GAP_MAX) and not np.isfinite(reference.START_GAP_MAX)
-    gaps = {}
-    for name, e in (("tight", twins[tight][0]), ("loose", twins[loose][0])):
-        gaps[name] = []
-        for seed in range(30):
-            e.reset(seed=seed)
-            gaps[name].append(e.unwrapped.footprint_gap().item())
-    assert env.SPAWN_MARGIN - 0.01 <= min(gaps["tight"])
-    assert max(gaps["tight"]) <= env.START_GAP_MAX + 0.01
-    assert max(gaps["loose"]) > env.START_GAP_MAX + 0.05  # v0 starts in the open too
+    tight_gaps, loose_gaps = start_gaps(twins[tight][0]), start_gaps(twins[loose][0])
+    assert env.SPAWN_MARGIN - 0.01 <= min(tight_gaps)
+    assert max(tight_gaps) <= env.START_GAP_MAX + 0.01
+    assert max(loose_gaps) > env.START_GAP_MAX + 0.05  # v0 starts in the open too
 
 
 def test_a_layout_with_no_tight_start_is_refused():
