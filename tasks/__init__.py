@@ -5,9 +5,8 @@ MCBNavHardUnseen-v3."""
 
 import agents  # noqa: F401  (registers the robots the tasks use)
 
-from .mcb_nav import (
-    MAX_EPISODE_STEPS,
-    MCBNavEnv,
+from .mcb_nav import MAX_EPISODE_STEPS, MCBNavEnv, MCBNavUnseenEnv
+from .mcb_nav_hard import (
     MCBNavHardDenseEnv,
     MCBNavHardDenseUnseenEnv,
     MCBNavHardEnv,
@@ -16,7 +15,6 @@ from .mcb_nav import (
     MCBNavHardUnseenEnv,
     MCBNavHardWideEnv,
     MCBNavHardWideUnseenEnv,
-    MCBNavUnseenEnv,
 )
 
 __all__ = [

@@ -1,0 +1,196 @@
+"""The hard task pairs: ``MCBNav-v0``'s navigation task in denser, trapped layouts
+(``MCBNavHard-v0``), with the floor filled (v1, v2) or every start in clutter (v3), each
+with its unseen family."""
+
+from mani_skill.utils.registration import register_env
+
+from .mcb_nav import MAX_EPISODE_STEPS, MCBNavEnv
+
+
+@register_env("MCBNavHard-v0", max_episode_steps=MAX_EPISODE_STEPS)
+class MCBNavHardEnv(MCBNavEnv):
+    """
+    **Task Description:**
+    The navigation task of ``MCBNav-v0`` in a harder training family: two dividers split
+    the arena into three strips, each divider open only at one narrow (0.5 m) passage;
+    three U-shaped dead ends (0.7-0.8 m wide inside, 0.5-0.7 m deep: the robot can drive
+    in and must turn on the spot to leave) and 29-39 scattered training shapes that may
+    come within 5 cm of the dividers; starts and goals keep only 4 cm from obstacles
+    (``SPAWN_MARGIN``). Most start/goal pairs are joined only through one or two narrow
+    passages; dense clutter can cut a strip off, so the reachable region spans all three
+    strips in most layouts and at least two in all.
+
+    **Randomizations:** as ``MCBNav-v0``.
+
+    **Success Conditions:** as ``MCBNav-v0``.
+
+    **Calibration** (CPU, 2026-12-16):
+    - ``python scripts/random_collisions.py --layouts 20 --steps 2000``: a uniformly
+      random policy collides 0.0695 times per step here and 0.0832 on
+      ``MCBNavHardUnseen-v0``, against 0.0423 and 0.0406 on ``MCBNav-v0`` and
+      ``MCBNavUnseen-v0`` (1.64x and 2.05x: this family is short of the 2x aimed for;
+      ``MCBNavHard-v1`` and ``MCBNavHard-v3`` meet it, ``MCBNavHard-v2`` comes close);
+    - ``python scripts/train.py env_id=MCBNavHard-v0 method=scr seed=S total_steps=50000``:
+      SCR first reaches 80 % SR on this family at 25,000-50,000 steps (39,700 on average)
+      for 8 of seeds 0-9, and seeds 5 and 8 not within 50,000, against 10,000-17,500 on
+      ``MCBNav-v0`` (seeds 0-9; aim: 25,000-40,000; hence 50,000-step runs on this pair).
+      The runs are in docs/results.md.
+    """
+
+    LAYOUT_FAMILY = "hard"
+    SPAWN_MARGIN = 0.04
+
+
+@register_env("MCBNavHardUnseen-v0", max_episode_steps=MAX_EPISODE_STEPS)
+class MCBNavHardUnseenEnv(MCBNavEnv):
+    """
+    **Task Description:**
+    The unseen family of the hard pair: two dividers, each passable only through one
+    short narrow corridor (0.5 m wide, 0.8-1.2 m long), three U-shaped dead ends and 44
+    scattered unseen shapes (U-shapes, triangles, concave blobs, thin walls, posts), never
+    used in training; spawns as in ``MCBNavHard-v0``.
+
+    **Randomizations:** as ``MCBNav-v0``.
+
+    **Success Conditions:** as ``MCBNav-v0``.
+    """
+
+    LAYOUT_FAMILY = "hard_unseen"
+    SPAWN_MARGIN = 0.04
+
+
+@register_env("MCBNavHard-v1", max_episode_steps=MAX_EPISODE_STEPS)
+class MCBNavHardDenseEnv(MCBNavHardEnv):
+    """
+    **Task Description:**
+    ``MCBNavHard-v0`` with its open floor filled: each layout keeps the dividers, traps and
+    first 10 scattered shapes of the v0 layout of its seed (``DENSE_BASE_SHAPES``), turned
+    by a quarter-turn of its own, then adds small crates (boxes 8-16 cm a side) until none
+    fits or 40 are placed (31-40 in the calibration's layouts), each at least 0.38 m from
+    every other edge (``DENSE_FILL_CLEARANCE``, more than the robot's 0.36 m) and clear of
+    the passages and their mouths, so the robot can drive round every crate. A separate
+    version, so that the runs on ``MCBNavHard-v0`` keep their scenes.
+
+    **Randomizations:** as ``MCBNav-v0``.
+
+    **Success Conditions:** as ``MCBNav-v0``.
+
+    **Calibration** (CPU, 2026-12-17):
+    - ``python scripts/random_collisions.py --layouts 20 --steps 2000``: a uniformly
+      random policy collides 0.0883 times per step here and 0.0986 on
+      ``MCBNavHardUnseen-v1``, 2.09x and 2.43x the MCBNav pair's 0.0423 and 0.0406
+      (``MCBNavHard-v0``: 1.64x). Passable clutter large enough for the 36 beams to see
+      at a distance falls short: crates 20-30 cm a side give 0.0730 (1.73x, 10 layouts).
+    - ``python scripts/train.py env_id=MCBNavHard-v1 method=scr seed=S total_steps=50000``
+      (seeds 0-2): SCR ends at 0.10-0.20 SR here, far from the 80 % aimed for at
+      25,000-40,000 steps, so this pair meets only the random-policy aim (v0 only the
+      other). The runs are in docs/results.md.
+    """
+
+    LAYOUT_FAMILY = "dense_hard"
+
+
+@register_env("MCBNavHardUnseen-v1", max_episode_steps=MAX_EPISODE_STEPS)
+class MCBNavHardDenseUnseenEnv(MCBNavHardUnseenEnv):
+    """
+    **Task Description:**
+    The unseen family of the v1 hard pair: the dividers, corridors, traps and first 10
+    scattered shapes of the ``MCBNavHardUnseen-v0`` layout of its seed, then small posts
+    (unseen shapes) placed as ``MCBNavHard-v1`` places its crates; spawns as in
+    ``MCBNavHard-v0``.
+
+    **Randomizations:** as ``MCBNav-v0``.
+
+    **Success Conditions:** as ``MCBNav-v0``.
+    """
+
+    LAYOUT_FAMILY = "dense_hard_unseen"
+
+
+@register_env("MCBNavHard-v2", max_episode_steps=MAX_EPISODE_STEPS)
+class MCBNavHardWideEnv(MCBNavHardDenseEnv):
+    """
+    **Task Description:**
+    ``MCBNavHard-v1`` with wider gaps round its crates: each crate keeps at least 0.42 m
+    from every other edge (``WIDE_FILL_CLEARANCE``) instead of 0.38 m, so fewer fit (23-31
+    in the calibration's layouts, against v1's 31-40). The dividers, traps, first 10
+    scattered shapes and quarter-turn are v1's. A separate version, so that the runs on
+    ``MCBNavHard-v1`` keep their scenes.
+
+    **Randomizations:** as ``MCBNav-v0``.
+
+    **Success Conditions:** as ``MCBNav-v0``.
+
+    **Calibration** (CPU, 2026-12-17):
+    - ``python scripts/random_collisions.py --layouts 20 --steps 2000``: a uniformly
+      random policy collides 0.0836 times per step here and 0.0893 on
+      ``MCBNavHardUnseen-v2``, 1.98x and 2.20x the MCBNav pair's (v1: 2.09x and 2.43x).
+    - ``python scripts/train.py env_id=MCBNavHard-v2 method=scr seed=S total_steps=100000``
+      (seeds 0-2): SCR is at 0.24-0.36 SR at 50,000 steps and ends at 0.36-0.44 after
+      100,000, never reaching 50 % (v1: 0.10-0.20 at 50,000). With its random-policy rate
+      just below 2x, this pair meets neither aim. The runs are in docs/results.md.
+    """
+
+    LAYOUT_FAMILY = "wide_dense_hard"
+
+
+@register_env("MCBNavHardUnseen-v2", max_episode_steps=MAX_EPISODE_STEPS)
+class MCBNavHardWideUnseenEnv(MCBNavHardDenseUnseenEnv):
+    """
+    **Task Description:**
+    The unseen family of the v2 hard pair: ``MCBNavHardUnseen-v1`` with each post at
+    least 0.42 m from every other edge (``WIDE_FILL_CLEARANCE``).
+
+    **Randomizations:** as ``MCBNav-v0``.
+
+    **Success Conditions:** as ``MCBNav-v0``.
+    """
+
+    LAYOUT_FAMILY = "wide_dense_hard_unseen"
+
+
+@register_env("MCBNavHard-v3", max_episode_steps=MAX_EPISODE_STEPS)
+class MCBNavHardTightEnv(MCBNavHardEnv):
+    """
+    **Task Description:**
+    ``MCBNavHard-v0``'s layouts with every episode starting in clutter: a start is drawn
+    only where the footprint's gap to the nearest obstacle or wall edge is at most
+    0.15 m (``START_GAP_MAX``; at least the 4 cm ``SPAWN_MARGIN``), about half of the
+    collision-free spawn points. Goals are drawn as in ``MCBNav-v0``. A separate version,
+    so that the runs on ``MCBNavHard-v0`` keep their starts.
+
+    **Randomizations:** as ``MCBNav-v0``, with starts restricted as above.
+
+    **Success Conditions:** as ``MCBNav-v0``.
+
+    **Calibration** (CPU, 2026-12-17):
+    - ``python scripts/random_collisions.py --layouts 20 --steps 2000``: a uniformly
+      random policy collides 0.0866 times per step here and 0.0963 on
+      ``MCBNavHardUnseen-v3``, 2.05x and 2.37x the MCBNav pair's 0.0423 and 0.0406
+      (``MCBNavHard-v0``, the same layouts with starts anywhere: 1.64x and 2.05x). A random
+      policy's episodes last about 12 steps, so its rate measures the clutter round the
+      start.
+    - ``python scripts/train.py env_id=MCBNavHard-v3 method=scr seed=S total_steps=50000``
+      (seeds 0-4): SCR first reaches 80 % SR on this family at 35,000, 47,500 and 37,500
+      steps for seeds 0, 2 and 3, and seeds 1 and 4 not within 50,000 (best 0.78 and
+      0.74); on ``MCBNavHard-v0`` the same seeds took 25,000-50,000 and all arrived. So this
+      pair meets the random-policy aim and, like v0, the 25,000-40,000-step aim only on
+      average over the runs that arrive. The runs are in docs/results.md.
+    """
+
+    START_GAP_MAX = 0.15
+
+
+@register_env("MCBNavHardUnseen-v3", max_episode_steps=MAX_EPISODE_STEPS)
+class MCBNavHardTightUnseenEnv(MCBNavHardUnseenEnv):
+    """
+    **Task Description:**
+    The unseen family of the v3 hard pair: ``MCBNavHardUnseen-v0``'s layouts with starts
+    restricted as in ``MCBNavHard-v3``.
+
+    **Randomizations:** as ``MCBNavHard-v3``.
+
+    **Success Conditions:** as ``MCBNav-v0``.
+    """
+
+    START_GAP_MAX = 0.15
