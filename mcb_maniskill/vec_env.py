@@ -15,6 +15,7 @@ from __future__ import annotations
 
 import dataclasses
 import multiprocessing as mp
+import warnings
 
 import gymnasium as gym
 import numpy as np
@@ -69,14 +70,18 @@ def make_single_env(
 ) -> gym.Env:
     """``gym.make`` of a navigation task with state observations and no rendering."""
     check_env_id(env_id)
-    return gym.make(
-        env_id,
-        num_envs=num_envs,
-        obs_mode="state",
-        sim_backend=sim_backend,
-        render_backend="none",
-        **env_kwargs,
-    )
+    with warnings.catch_warnings():
+        # The versions of a task id are separate tasks (MCBNavHard-v3 is not an upgrade of
+        # MCBNavHard-v0), so gymnasium's "out of date, consider upgrading" is wrong here.
+        warnings.filterwarnings("ignore", message=".*is out of date", category=DeprecationWarning)
+        return gym.make(
+            env_id,
+            num_envs=num_envs,
+            obs_mode="state",
+            sim_backend=sim_backend,
+            render_backend="none",
+            **env_kwargs,
+        )
 
 
 class VecEnv:

@@ -1,16 +1,18 @@
-"""Seeding, layout families, narrow passages, partial resets and closing of CPU vector envs."""
+"""Env construction, seeding, layout families, narrow passages, partial resets and closing
+of CPU vector envs."""
 
 from __future__ import annotations
 
 import multiprocessing as mp
 import time
+import warnings
 
 import numpy as np
 import pytest
 import torch
 
 from mcb_maniskill.config import ENV_IDS
-from mcb_maniskill.vec_env import CpuVecEnv, make_vec_env
+from mcb_maniskill.vec_env import CpuVecEnv, make_single_env, make_vec_env
 from tasks import MCBNavEnv
 from tasks.geometry import Layout, point_clearance
 from tasks.scenes import FAMILIES
@@ -49,6 +51,13 @@ def snapshot(env) -> dict[str, torch.Tensor]:
 
 def kinds(layout: Layout) -> set[str]:
     return {o.kind for o in layout.obstacles}
+
+
+def test_an_older_version_of_a_task_id_is_made_without_an_upgrade_warning():
+    with warnings.catch_warnings(record=True) as caught:
+        warnings.simplefilter("always")
+        make_single_env("MCBNavHard-v0").close()
+    assert not [w for w in caught if "out of date" in str(w.message)]
 
 
 @pytest.mark.parametrize("env_id", ENV_IDS)
