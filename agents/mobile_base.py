@@ -350,4 +350,3 @@ class Go2(MobileBase):
 
     uid = "go2"
     footprint = BoxFootprint(length=0.70, width=0.31)
-

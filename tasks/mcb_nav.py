@@ -230,9 +230,7 @@ class MCBNavEnv(BaseEnv):
         start = time.perf_counter()
         for i in range(self.num_envs):
             rng = np.random.default_rng([self.layout_seed, self.layout_offset + i])
-            layout = make_layout(
-                self.LAYOUT_FAMILY, rng, self.ARENA_HALF_SIZE, self.layout_scale
-            )
+            layout = make_layout(self.LAYOUT_FAMILY, rng, self.ARENA_HALF_SIZE, self.layout_scale)
             free = layout.free_points(radius, self.SPAWN_MARGIN)
             if len(free) > self.MAX_SPAWN_POINTS:
                 free = free[rng.choice(len(free), self.MAX_SPAWN_POINTS, replace=False)]
