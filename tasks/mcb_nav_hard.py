@@ -171,11 +171,12 @@ class MCBNavHardTightEnv(MCBNavHardEnv):
       policy's episodes last about 12 steps, so its rate measures the clutter round the
       start.
     - ``python scripts/train.py env_id=MCBNavHard-v3 method=scr seed=S total_steps=50000``
-      (seeds 0-4): SCR first reaches 80 % SR on this family at 35,000, 47,500 and 37,500
-      steps for seeds 0, 2 and 3, and seeds 1 and 4 not within 50,000 (best 0.78 and
-      0.74); on ``MCBNavHard-v0`` the same seeds took 25,000-50,000 and all arrived. So this
-      pair meets the random-policy aim and, like v0, the 25,000-40,000-step aim only on
-      average over the runs that arrive. The runs are in docs/results.md.
+      (seeds 0-9): SCR first reaches 80 % SR on this family at 35,000-50,000 steps for 6
+      seeds (42,500 on average; 46,500 with the other 4 counted at 52,500), and seeds 1, 4,
+      6 and 7 not within 50,000 (best 0.72-0.78); on ``MCBNavHard-v0`` 8 of the same seeds
+      arrive, at 25,000-50,000 (42,250 with the other 2 counted at 52,500). So this pair
+      meets the random-policy aim and misses the 25,000-40,000-step aim by more than v0
+      does. The runs are in docs/results.md.
     """
 
     START_GAP_MAX = 0.15
