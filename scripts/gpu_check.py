@@ -17,7 +17,11 @@ Asserts and prints, on ``physx_cuda`` with 64 envs of ``MCBNav-v0``:
    collision step the base's pose (``info["pose"]`` and the simulator's) is its pre-step
    pose within 1e-4 m and 1e-4 rad, the measured velocity in the observation is 0 (within
    1e-6), and no step ends with the footprint more than 5 mm inside an obstacle;
-8. the peak GPU memory;
+8. on 8 envs of ``MCBNavHard-v3`` (its layouts take about a second each to draw, on the
+   host), after a reset and after a partial reset of every other env: every start's
+   footprint gap lies within ``[SPAWN_MARGIN, START_GAP_MAX]`` (1 cm tolerance), and the
+   envs not reset keep their poses; the build time per env is printed;
+9. the peak GPU memory;
 
 then trains 64 envs for 16,384 steps, resumes the run to 24,576 steps and evaluates its
 checkpoint with ``eval.py`` on ``device=cuda`` and on ``device=cpu``; the four runs' time
@@ -40,6 +44,8 @@ from pathlib import Path
 import torch
 
 ENV_ID = "MCBNav-v0"
+TIGHT_ENV_ID = "MCBNavHard-v3"
+TIGHT_ENVS = 8
 NUM_ENVS = 64
 ROOT = Path(__file__).resolve().parent.parent
 TRAIN = ["protocol=gpu", f"num_envs={NUM_ENVS}", "eval_every=8192", "eval_episodes=10"]
@@ -167,6 +173,30 @@ def stall_checks() -> None:
     check(gap >= -0.005, f"a base ended a step {-1000 * gap:.1f} mm inside an obstacle")
 
 
+def tight_start_checks() -> None:
+    """``MCBNavHard-v3``: every start, after full and partial resets, is near an edge."""
+    from mcb_maniskill.vec_env import make_single_env
+
+    start = time.perf_counter()
+    env = make_single_env(TIGHT_ENV_ID, "physx_cuda", TIGHT_ENVS)
+    per_env = (time.perf_counter() - start) / TIGHT_ENVS
+    report(f"build ({TIGHT_ENVS} envs of {TIGHT_ENV_ID})", f"{per_env:.3f} s per env")
+    u = env.unwrapped
+    low, high = u.SPAWN_MARGIN - 0.01, u.START_GAP_MAX + 0.01
+    env.reset(seed=0)
+    first_gap, first_pose = u.footprint_gap(), u.agent.pose2d.clone()
+    half = torch.arange(0, TIGHT_ENVS, 2, device=u.device)
+    env.reset(options=dict(env_idx=half))
+    gap, pose = u.footprint_gap(), u.agent.pose2d
+    both = torch.cat([first_gap, gap[half]])
+    report(f"{TIGHT_ENV_ID} start gaps", f"{both.min().item():.3f}-{both.max().item():.3f} m")
+    check(bool(((both >= low) & (both <= high)).all()), f"a start gap outside [{low}, {high}] m")
+    kept = torch.ones(TIGHT_ENVS, dtype=torch.bool, device=u.device)
+    kept[half] = False
+    check(torch.equal(pose[kept], first_pose[kept]), "a partial reset moved an env not reset")
+    env.close()
+
+
 def report_memory() -> None:
     free, total = torch.cuda.mem_get_info()
     report(
@@ -222,6 +252,7 @@ def main() -> None:
     try:
         env_checks()
         stall_checks()
+        tight_start_checks()
         report_memory()
         training_checks(out)
     except (CheckFailed, subprocess.TimeoutExpired) as err:
