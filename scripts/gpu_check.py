@@ -67,14 +67,21 @@ def report(name: str, value: str) -> None:
     print(f"  {name:48s} {value}", flush=True)
 
 
-def env_checks() -> None:
-    from mcb_maniskill import make_vec_env
+def timed_build(env_id: str, num_envs: int, label: str, **env_kwargs):
+    """A ``physx_cuda`` env of ``num_envs`` sub-scenes, its build time per env reported."""
     from mcb_maniskill.vec_env import make_single_env
 
     start = time.perf_counter()
-    env = make_single_env(ENV_ID, "physx_cuda", NUM_ENVS, collision_budget=2)
-    per_env = (time.perf_counter() - start) / NUM_ENVS
-    report(f"build ({NUM_ENVS} envs, incl. GPU init and reset)", f"{per_env:.3f} s per env")
+    env = make_single_env(env_id, "physx_cuda", num_envs, **env_kwargs)
+    per_env = (time.perf_counter() - start) / num_envs
+    report(f"build ({num_envs} envs{label})", f"{per_env:.3f} s per env")
+    return env, per_env
+
+
+def env_checks() -> None:
+    from mcb_maniskill import make_vec_env
+
+    env, per_env = timed_build(ENV_ID, NUM_ENVS, ", incl. GPU init and reset", collision_budget=2)
     check(per_env < 1.0, f"build took {per_env:.2f} s per env (limit 1 s)")
     u = env.unwrapped
     gap = u.footprint_gap().min().item()
@@ -175,12 +182,7 @@ def stall_checks() -> None:
 
 def tight_start_checks() -> None:
     """``MCBNavHard-v3``: every start, after full and partial resets, is near an edge."""
-    from mcb_maniskill.vec_env import make_single_env
-
-    start = time.perf_counter()
-    env = make_single_env(TIGHT_ENV_ID, "physx_cuda", TIGHT_ENVS)
-    per_env = (time.perf_counter() - start) / TIGHT_ENVS
-    report(f"build ({TIGHT_ENVS} envs of {TIGHT_ENV_ID})", f"{per_env:.3f} s per env")
+    env, _ = timed_build(TIGHT_ENV_ID, TIGHT_ENVS, f" of {TIGHT_ENV_ID}")
     u = env.unwrapped
     low, high = u.SPAWN_MARGIN - 0.01, u.START_GAP_MAX + 0.01
     env.reset(seed=0)
