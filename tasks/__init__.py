@@ -1,7 +1,7 @@
 """ManiSkill navigation tasks; importing this package registers MCBNav-v0,
 MCBNavUnseen-v0 and the hard pairs MCBNavHard-v0 / MCBNavHardUnseen-v0, MCBNavHard-v1 /
-MCBNavHardUnseen-v1, MCBNavHard-v2 / MCBNavHardUnseen-v2 and MCBNavHard-v3 /
-MCBNavHardUnseen-v3."""
+MCBNavHardUnseen-v1, MCBNavHard-v2 / MCBNavHardUnseen-v2, MCBNavHard-v3 /
+MCBNavHardUnseen-v3 and MCBNavHard-v4 / MCBNavHardUnseen-v4."""
 
 import agents  # noqa: F401  (registers the robots the tasks use)
 
@@ -10,6 +10,8 @@ from .mcb_nav_hard import (
     MCBNavHardDenseEnv,
     MCBNavHardDenseUnseenEnv,
     MCBNavHardEnv,
+    MCBNavHardSparseEnv,
+    MCBNavHardSparseUnseenEnv,
     MCBNavHardTightEnv,
     MCBNavHardTightUnseenEnv,
     MCBNavHardUnseenEnv,
@@ -23,6 +25,8 @@ __all__ = [
     "MCBNavHardDenseEnv",
     "MCBNavHardDenseUnseenEnv",
     "MCBNavHardEnv",
+    "MCBNavHardSparseEnv",
+    "MCBNavHardSparseUnseenEnv",
     "MCBNavHardTightEnv",
     "MCBNavHardTightUnseenEnv",
     "MCBNavHardUnseenEnv",

@@ -1,6 +1,6 @@
 """The hard task pairs: ``MCBNav-v0``'s navigation task in denser, trapped layouts
-(``MCBNavHard-v0``), with the floor filled (v1, v2) or every start in clutter (v3), each
-with its unseen family."""
+(``MCBNavHard-v0``), with the floor filled (v1, v2), every start in clutter (v3) or fewer
+shapes and starts closer still (v4), each with its unseen family."""
 
 from mani_skill.utils.registration import register_env
 
@@ -195,3 +195,46 @@ class MCBNavHardTightUnseenEnv(MCBNavHardUnseenEnv):
     """
 
     START_GAP_MAX = 0.15
+
+
+@register_env("MCBNavHard-v4", max_episode_steps=MAX_EPISODE_STEPS)
+class MCBNavHardSparseEnv(MCBNavHardEnv):
+    """
+    **Task Description:**
+    ``MCBNavHard-v0``'s dividers, passages and U-shaped dead ends with fewer scattered
+    training shapes (25 drawn in place of 40, ``SPARSE_HARD_OBSTACLES``; v0 places
+    29-39), and every episode starting close to an edge: a start is drawn only where the
+    footprint's gap to the nearest obstacle or wall edge is at most 0.10 m
+    (``START_GAP_MAX``; v3: 0.15 m). Goals are drawn as in ``MCBNav-v0``. A separate
+    version, so that the runs on the other hard pairs keep their scenes.
+
+    **Randomizations:** as ``MCBNav-v0``, with starts restricted as above.
+
+    **Success Conditions:** as ``MCBNav-v0``.
+
+    **Calibration** (CPU, 2026-12-17):
+    - ``python scripts/random_collisions.py --layouts 20 --steps 2000``: a uniformly
+      random policy collides 0.0868 times per step here, 2.05x ``MCBNav-v0``'s 0.0423.
+      The same layouts with starts within 0.15 m give 1.97x (5 layouts), and 20 shapes
+      with starts within 0.10 m 1.95x.
+    """
+
+    LAYOUT_FAMILY = "sparse_hard"
+    START_GAP_MAX = 0.10
+
+
+@register_env("MCBNavHardUnseen-v4", max_episode_steps=MAX_EPISODE_STEPS)
+class MCBNavHardSparseUnseenEnv(MCBNavHardUnseenEnv):
+    """
+    **Task Description:**
+    The unseen family of the v4 hard pair: ``MCBNavHardUnseen-v0``'s dividers, corridors
+    and dead ends with 28 scattered unseen shapes drawn in place of 44
+    (``SPARSE_HARD_UNSEEN_OBSTACLES``), and starts restricted as in ``MCBNavHard-v4``.
+
+    **Randomizations:** as ``MCBNavHard-v4``.
+
+    **Success Conditions:** as ``MCBNav-v0``.
+    """
+
+    LAYOUT_FAMILY = "sparse_hard_unseen"
+    START_GAP_MAX = 0.10

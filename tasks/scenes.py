@@ -9,7 +9,8 @@ corridor between two parallel walls.
 
 The hard families (``MCBNavHard-v0``) add a second divider, U-shaped dead ends and more
 clutter; their dense versions (``MCBNavHard-v1``, and ``MCBNavHard-v2`` with wider gaps)
-fill the open floor of a hard layout with small shapes the robot can drive round.
+fill the open floor of a hard layout with small shapes the robot can drive round; their
+sparse versions (``MCBNavHard-v4``) draw fewer scattered shapes.
 
 Each family is drawn for bases up to a design radius (:data:`DESIGN_RADII`): rect_base's
 for the training and unseen families, TurtleBot2's for the hard ones; :func:`make_layout`
@@ -197,6 +198,10 @@ HARD_TRAPS = 3
 HARD_WALL_SPACING = 0.05
 """The hard families: scattered obstacles besides the dividers (or corridors), and U-shaped
 dead ends whose mouth is wide enough to drive in and turn on the spot."""
+SPARSE_HARD_OBSTACLES = 25
+SPARSE_HARD_UNSEEN_OBSTACLES = 28
+"""The sparse hard families (``MCBNavHard-v4``): scattered shapes drawn in place of
+``HARD_OBSTACLES`` and ``HARD_UNSEEN_OBSTACLES``, the same share fewer (5/8)."""
 
 
 def trap(rng: np.random.Generator) -> tuple[list[np.ndarray], float]:
@@ -290,18 +295,23 @@ def _hard_unseen_base(
     return layout, passages
 
 
-def hard_layout(rng: np.random.Generator, half_size: float = 2.5) -> Layout:
-    """Two dividers, each open only at one narrow passage, U-shaped traps and denser
-    training shapes: most start/goal pairs are joined only through narrow passages."""
-    layout, _ = _hard_base(rng, half_size)
+def hard_layout(
+    rng: np.random.Generator, half_size: float = 2.5, shapes: int = HARD_OBSTACLES
+) -> Layout:
+    """Two dividers, each open only at one narrow passage, U-shaped traps and up to
+    ``shapes`` denser training shapes: most start/goal pairs are joined only through
+    narrow passages."""
+    layout, _ = _hard_base(rng, half_size, shapes)
     _rotate_layout(layout, int(rng.integers(4)))
     return layout
 
 
-def hard_unseen_layout(rng: np.random.Generator, half_size: float = 2.5) -> Layout:
+def hard_unseen_layout(
+    rng: np.random.Generator, half_size: float = 2.5, shapes: int = HARD_UNSEEN_OBSTACLES
+) -> Layout:
     """Two dividers, each passable only through one short narrow corridor, U-shaped traps
-    and denser unseen shapes."""
-    layout, _ = _hard_unseen_base(rng, half_size)
+    and up to ``shapes`` denser unseen shapes."""
+    layout, _ = _hard_unseen_base(rng, half_size, shapes)
     return layout
 
 
@@ -391,6 +401,8 @@ FAMILIES: dict[str, Callable[[np.random.Generator, float], Layout]] = {
     "dense_hard_unseen": dense_hard_unseen_layout,
     "wide_dense_hard": partial(dense_hard_layout, gap=WIDE_FILL_CLEARANCE),
     "wide_dense_hard_unseen": partial(dense_hard_unseen_layout, gap=WIDE_FILL_CLEARANCE),
+    "sparse_hard": partial(hard_layout, shapes=SPARSE_HARD_OBSTACLES),
+    "sparse_hard_unseen": partial(hard_unseen_layout, shapes=SPARSE_HARD_UNSEEN_OBSTACLES),
 }
 
 DESIGN_RADII: dict[str, float] = {
@@ -402,6 +414,8 @@ DESIGN_RADII: dict[str, float] = {
     "dense_hard_unseen": 0.18,
     "wide_dense_hard": 0.18,
     "wide_dense_hard_unseen": 0.18,
+    "sparse_hard": 0.18,
+    "sparse_hard_unseen": 0.18,
 }
 """Per family, the bounding radius in metres of the largest base it is drawn for. The
 training and unseen families: rect_base's 0.40 m x 0.30 m box (0.25 m). The hard families:

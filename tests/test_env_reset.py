@@ -28,6 +28,8 @@ FAMILY_OF = {
     "MCBNavHardUnseen-v2": "wide_dense_hard_unseen",
     "MCBNavHard-v3": "hard",
     "MCBNavHardUnseen-v3": "hard_unseen",
+    "MCBNavHard-v4": "sparse_hard",
+    "MCBNavHardUnseen-v4": "sparse_hard_unseen",
 }
 ROBOT_DIAMETER = 0.36
 HALF_SIZE = MCBNavEnv.ARENA_HALF_SIZE  # the layouts the envs build
@@ -98,6 +100,7 @@ def test_unseen_family_uses_other_obstacle_kinds(twins):
     assert seen["hard"] & seen["hard_unseen"] == {"trap"}, seen
     assert seen["dense_hard"] & seen["dense_hard_unseen"] == {"trap"}, seen
     assert seen["wide_dense_hard"] & seen["wide_dense_hard_unseen"] == {"trap"}, seen
+    assert seen["sparse_hard"] & seen["sparse_hard_unseen"] == {"trap"}, seen
     for env_id, (env, _) in twins.items():
         assert kinds(env.unwrapped.layouts[0]) <= seen[FAMILY_OF[env_id]]
 
@@ -123,6 +126,15 @@ def test_tight_starts_lie_near_an_edge_of_the_same_layout(twins, tight, loose):
     assert env.SPAWN_MARGIN - 0.01 <= min(tight_gaps)
     assert max(tight_gaps) <= env.START_GAP_MAX + 0.01
     assert max(loose_gaps) > env.START_GAP_MAX + 0.05  # v0 starts in the open too
+
+
+@pytest.mark.parametrize("env_id", ["MCBNavHard-v4", "MCBNavHardUnseen-v4"])
+def test_sparse_pair_starts_closer_to_an_edge_than_v3(twins, env_id):
+    env = twins[env_id][0].unwrapped
+    assert env.START_GAP_MAX < twins["MCBNavHard-v3"][0].unwrapped.START_GAP_MAX
+    gaps = start_gaps(twins[env_id][0])
+    assert env.SPAWN_MARGIN - 0.01 <= min(gaps)
+    assert max(gaps) <= env.START_GAP_MAX + 0.01
 
 
 def test_a_layout_with_no_tight_start_is_refused():

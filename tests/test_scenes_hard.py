@@ -14,6 +14,8 @@ from tasks.scenes import (
     DENSE_FILL_CLEARANCE,
     FAMILIES,
     NARROW_GAP,
+    SPARSE_HARD_OBSTACLES,
+    SPARSE_HARD_UNSEEN_OBSTACLES,
     WIDE_FILL_CLEARANCE,
 )
 
@@ -26,6 +28,8 @@ DIVIDERS = {
     "dense_hard_unseen": "corridor_divider",
     "wide_dense_hard": "divider",
     "wide_dense_hard_unseen": "corridor_divider",
+    "sparse_hard": "divider",
+    "sparse_hard_unseen": "corridor_divider",
 }
 
 
@@ -85,6 +89,8 @@ def test_each_divider_has_one_narrow_passage_wider_than_the_robot(family):
         ("dense_hard_unseen", "unseen"),
         ("wide_dense_hard", "train"),
         ("wide_dense_hard_unseen", "unseen"),
+        ("sparse_hard", "train"),
+        ("sparse_hard_unseen", "unseen"),
     ],
 )
 def test_hard_families_are_denser_and_have_dead_ends(hard, easy):
@@ -94,6 +100,35 @@ def test_hard_families_are_denser_and_have_dead_ends(hard, easy):
         assert len(scattered) > len(e.obstacles)
         free_h = len(h.free_points(ROBOT_RADIUS, SPAWN_MARGIN))
         assert free_h < 0.7 * len(e.free_points(ROBOT_RADIUS, SPAWN_MARGIN))
+
+
+def assert_turned_prefix(layout, hard, n: int) -> None:
+    """The first ``n`` obstacles of ``layout`` are those of ``hard``, turned about the
+    arena centre by a multiple of a quarter-turn (none included)."""
+    assert [o.kind for o in layout.obstacles[:n]] == [o.kind for o in hard.obstacles[:n]]
+    points = np.concatenate([p for o in layout.obstacles[:n] for p in o.polygons])
+    hard_points = np.concatenate([p for o in hard.obstacles[:n] for p in o.polygons])
+    turns = [np.linalg.matrix_power(QUARTER, k) for k in range(4)]
+    assert any(np.allclose(points, hard_points @ t.T, atol=1e-5) for t in turns)
+
+
+@pytest.mark.parametrize(
+    ("sparse", "hard", "shapes"),
+    [
+        ("sparse_hard", "hard", SPARSE_HARD_OBSTACLES),
+        ("sparse_hard_unseen", "hard_unseen", SPARSE_HARD_UNSEEN_OBSTACLES),
+    ],
+)
+def test_sparse_families_are_hard_layouts_with_fewer_scattered_shapes(sparse, hard, shapes):
+    """A sparse layout is the hard layout of its seed cut after its first ``shapes``
+    scattered shapes (the training family turned by a quarter-turn of its own), and has
+    more free floor."""
+    for seed in range(4):
+        s, h = (FAMILIES[f](np.random.default_rng([seed, 0]), HALF) for f in (sparse, hard))
+        assert len(s.obstacles) == 2 + 3 + shapes < len(h.obstacles)  # dividers, traps
+        assert_turned_prefix(s, h, len(s.obstacles))
+        free_s = len(s.free_points(ROBOT_RADIUS, SPAWN_MARGIN))
+        assert free_s > len(h.free_points(ROBOT_RADIUS, SPAWN_MARGIN))
 
 
 @pytest.mark.parametrize(
@@ -115,11 +150,7 @@ def test_dense_families_are_hard_layouts_plus_fillers_the_robot_drives_round(
     for seed in range(4):
         d, h = (FAMILIES[f](np.random.default_rng([seed, 0]), HALF) for f in (dense, hard))
         base = 2 + 3 + DENSE_BASE_SHAPES  # dividers, traps, first scattered shapes
-        assert [o.kind for o in d.obstacles[:base]] == [o.kind for o in h.obstacles[:base]]
-        dense_points = np.concatenate([p for o in d.obstacles[:base] for p in o.polygons])
-        hard_points = np.concatenate([p for o in h.obstacles[:base] for p in o.polygons])
-        turns = [np.linalg.matrix_power(QUARTER, k) for k in range(4)]
-        assert any(np.allclose(dense_points, hard_points @ t.T, atol=1e-5) for t in turns), seed
+        assert_turned_prefix(d, h, base)
         fillers = d.obstacles[base:]
         assert len(fillers) >= 15 and {o.kind for o in fillers} == {filler}
         for i, f in enumerate(fillers):
