@@ -214,9 +214,10 @@ class MCBNavHardSparseEnv(MCBNavHardEnv):
 
     **Calibration** (CPU, 2026-12-17):
     - ``python scripts/random_collisions.py --layouts 20 --steps 2000``: a uniformly
-      random policy collides 0.0868 times per step here, 2.05x ``MCBNav-v0``'s 0.0423.
-      The same layouts with starts within 0.15 m give 1.97x (5 layouts), and 20 shapes
-      with starts within 0.10 m 1.95x.
+      random policy collides 0.0868 times per step here and 0.0886 on
+      ``MCBNavHardUnseen-v4``, 2.05x and 2.18x the MCBNav pair's 0.0423 and 0.0406. The
+      same layouts with starts within 0.15 m give 1.97x (5 layouts), and 20 shapes with
+      starts within 0.10 m 1.95x.
     """
 
     LAYOUT_FAMILY = "sparse_hard"
