@@ -29,7 +29,7 @@ class MCBNavHardEnv(MCBNavEnv):
       random policy collides 0.0695 times per step here and 0.0832 on
       ``MCBNavHardUnseen-v0``, against 0.0423 and 0.0406 on ``MCBNav-v0`` and
       ``MCBNavUnseen-v0`` (1.64x and 2.05x: this family is short of the 2x aimed for;
-      ``MCBNavHard-v1`` and ``MCBNavHard-v3`` meet it, ``MCBNavHard-v2`` comes close);
+      ``MCBNavHard-v1``, ``-v3`` and ``-v4`` meet it, ``MCBNavHard-v2`` comes close);
     - ``python scripts/train.py env_id=MCBNavHard-v0 method=scr seed=S total_steps=50000``:
       SCR first reaches 80 % SR on this family at 25,000-50,000 steps (39,700 on average)
       for 8 of seeds 0-9, and seeds 5 and 8 not within 50,000, against 10,000-17,500 on
@@ -201,12 +201,13 @@ class MCBNavHardTightUnseenEnv(MCBNavHardUnseenEnv):
 class MCBNavHardSparseEnv(MCBNavHardEnv):
     """
     **Task Description:**
-    ``MCBNavHard-v0``'s dividers, passages and U-shaped dead ends with fewer scattered
-    training shapes (25 drawn in place of 40, ``SPARSE_HARD_OBSTACLES``; v0 places
-    29-39), and every episode starting close to an edge: a start is drawn only where the
-    footprint's gap to the nearest obstacle or wall edge is at most 0.10 m
-    (``START_GAP_MAX``; v3: 0.15 m). Goals are drawn as in ``MCBNav-v0``. A separate
-    version, so that the runs on the other hard pairs keep their scenes.
+    Each layout keeps the dividers, passages, U-shaped dead ends and first 25 scattered
+    shapes of the ``MCBNavHard-v0`` layout of its seed (``SPARSE_HARD_OBSTACLES``; v0
+    places 29-39), turned by a quarter-turn of its own, and every episode starts close to
+    an edge: a start is drawn only where the footprint's gap to the nearest obstacle or
+    wall edge is at most 0.10 m (``START_GAP_MAX``; v3: 0.15 m). Goals are drawn as in
+    ``MCBNav-v0``. A separate version, so that the runs on the other hard pairs keep
+    their scenes.
 
     **Randomizations:** as ``MCBNav-v0``, with starts restricted as above.
 
@@ -218,6 +219,11 @@ class MCBNavHardSparseEnv(MCBNavHardEnv):
       ``MCBNavHardUnseen-v4``, 2.05x and 2.18x the MCBNav pair's 0.0423 and 0.0406. The
       same layouts with starts within 0.15 m give 1.97x (5 layouts), and 20 shapes with
       starts within 0.10 m 1.95x.
+    - ``python scripts/train.py env_id=MCBNavHard-v4 method=scr seed=S total_steps=50000``
+      (seeds 0-1): SCR ends at 0.30 and 0.32 SR (best 0.34 each) and never reaches 50 %;
+      from 20,000 steps on, both runs are below all ten of SCR's on ``MCBNavHard-v3`` at
+      every evaluation. So this pair meets the random-policy aim and misses the other by
+      far. The runs are in docs/results.md.
     """
 
     LAYOUT_FAMILY = "sparse_hard"
@@ -228,9 +234,10 @@ class MCBNavHardSparseEnv(MCBNavHardEnv):
 class MCBNavHardSparseUnseenEnv(MCBNavHardUnseenEnv):
     """
     **Task Description:**
-    The unseen family of the v4 hard pair: ``MCBNavHardUnseen-v0``'s dividers, corridors
-    and dead ends with 28 scattered unseen shapes drawn in place of 44
-    (``SPARSE_HARD_UNSEEN_OBSTACLES``), and starts restricted as in ``MCBNavHard-v4``.
+    The unseen family of the v4 hard pair: the dividers, corridors, dead ends and first 28
+    scattered shapes of the ``MCBNavHardUnseen-v0`` layout of its seed
+    (``SPARSE_HARD_UNSEEN_OBSTACLES``; v0 places up to 44), with starts restricted as in
+    ``MCBNavHard-v4``.
 
     **Randomizations:** as ``MCBNavHard-v4``.
 

@@ -200,8 +200,9 @@ HARD_WALL_SPACING = 0.05
 dead ends whose mouth is wide enough to drive in and turn on the spot."""
 SPARSE_HARD_OBSTACLES = 25
 SPARSE_HARD_UNSEEN_OBSTACLES = 28
-"""The sparse hard families (``MCBNavHard-v4``): scattered shapes drawn in place of
-``HARD_OBSTACLES`` and ``HARD_UNSEEN_OBSTACLES``, the same share fewer (5/8)."""
+"""The sparse hard families (``MCBNavHard-v4``): at most this many scattered shapes in
+place of ``HARD_OBSTACLES`` and ``HARD_UNSEEN_OBSTACLES`` (about 5/8 as many), the first
+ones the hard layout of the same seed places."""
 
 
 def trap(rng: np.random.Generator) -> tuple[list[np.ndarray], float]:
@@ -299,7 +300,7 @@ def hard_layout(
     rng: np.random.Generator, half_size: float = 2.5, shapes: int = HARD_OBSTACLES
 ) -> Layout:
     """Two dividers, each open only at one narrow passage, U-shaped traps and up to
-    ``shapes`` denser training shapes: most start/goal pairs are joined only through
+    ``shapes`` scattered training shapes: most start/goal pairs are joined only through
     narrow passages."""
     layout, _ = _hard_base(rng, half_size, shapes)
     _rotate_layout(layout, int(rng.integers(4)))
@@ -310,7 +311,7 @@ def hard_unseen_layout(
     rng: np.random.Generator, half_size: float = 2.5, shapes: int = HARD_UNSEEN_OBSTACLES
 ) -> Layout:
     """Two dividers, each passable only through one short narrow corridor, U-shaped traps
-    and up to ``shapes`` denser unseen shapes."""
+    and up to ``shapes`` scattered unseen shapes."""
     layout, _ = _hard_unseen_base(rng, half_size, shapes)
     return layout
 

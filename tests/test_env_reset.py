@@ -114,6 +114,12 @@ def start_gaps(env, episodes: int = 30) -> list[float]:
     return gaps
 
 
+def assert_starts_within_the_gap_limit(env, gaps: list[float]) -> None:
+    """Every start gap lies in [SPAWN_MARGIN, START_GAP_MAX] (1 cm of slack)."""
+    assert env.SPAWN_MARGIN - 0.01 <= min(gaps)
+    assert max(gaps) <= env.START_GAP_MAX + 0.01
+
+
 @pytest.mark.parametrize(
     ("tight", "loose"),
     [("MCBNavHard-v3", "MCBNavHard-v0"), ("MCBNavHardUnseen-v3", "MCBNavHardUnseen-v0")],
@@ -123,8 +129,7 @@ def test_tight_starts_lie_near_an_edge_of_the_same_layout(twins, tight, loose):
     assert torch.equal(env.segments, reference.segments)  # v0's layout, v0's goals
     assert np.isfinite(env.START_GAP_MAX) and not np.isfinite(reference.START_GAP_MAX)
     tight_gaps, loose_gaps = start_gaps(twins[tight][0]), start_gaps(twins[loose][0])
-    assert env.SPAWN_MARGIN - 0.01 <= min(tight_gaps)
-    assert max(tight_gaps) <= env.START_GAP_MAX + 0.01
+    assert_starts_within_the_gap_limit(env, tight_gaps)
     assert max(loose_gaps) > env.START_GAP_MAX + 0.05  # v0 starts in the open too
 
 
@@ -132,9 +137,7 @@ def test_tight_starts_lie_near_an_edge_of_the_same_layout(twins, tight, loose):
 def test_sparse_pair_starts_closer_to_an_edge_than_v3(twins, env_id):
     env = twins[env_id][0].unwrapped
     assert env.START_GAP_MAX < twins["MCBNavHard-v3"][0].unwrapped.START_GAP_MAX
-    gaps = start_gaps(twins[env_id][0])
-    assert env.SPAWN_MARGIN - 0.01 <= min(gaps)
-    assert max(gaps) <= env.START_GAP_MAX + 0.01
+    assert_starts_within_the_gap_limit(env, start_gaps(twins[env_id][0]))
 
 
 def test_a_layout_with_no_tight_start_is_refused():

@@ -104,7 +104,7 @@ def test_hard_families_are_denser_and_have_dead_ends(hard, easy):
 
 def assert_turned_prefix(layout, hard, n: int) -> None:
     """The first ``n`` obstacles of ``layout`` are those of ``hard``, turned about the
-    arena centre by a multiple of a quarter-turn (none included)."""
+    arena centre by a multiple of a quarter-turn (zero turns included)."""
     assert [o.kind for o in layout.obstacles[:n]] == [o.kind for o in hard.obstacles[:n]]
     points = np.concatenate([p for o in layout.obstacles[:n] for p in o.polygons])
     hard_points = np.concatenate([p for o in hard.obstacles[:n] for p in o.polygons])
