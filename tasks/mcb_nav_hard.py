@@ -174,9 +174,12 @@ class MCBNavHardTightEnv(MCBNavHardEnv):
       (seeds 0-9): SCR first reaches 80 % SR on this family at 35,000-50,000 steps for 6
       seeds (42,500 on average; 46,500 with the other 4 counted at 52,500), and seeds 1, 4,
       6 and 7 not within 50,000 (best 0.72-0.78); on ``MCBNavHard-v0`` 8 of the same seeds
-      arrive, at 25,000-50,000 (42,250 with the other 2 counted at 52,500). So this pair
-      meets the random-policy aim and misses the 25,000-40,000-step aim by more than v0
-      does. The runs are in docs/results.md.
+      arrive, at 25,000-50,000 (42,250 with the other 2 counted at 52,500). Continued to
+      80,000 steps (``total_steps=80000 resume=true``), all ten seeds arrive, at
+      35,000-70,000 steps: 50,250 [43,500, 57,250] on average (95 % bootstrap interval
+      over seeds), and 70 % SR at 37,000 [32,000, 41,512]. So this pair meets the
+      random-policy aim and misses the 25,000-40,000-step aim at 80 % SR, every seed but
+      0 and 3 arriving later. The runs are in docs/results.md.
     """
 
     START_GAP_MAX = 0.15

@@ -146,3 +146,21 @@ def test_committed_results_page_is_what_the_committed_summaries_give(tmp_path):
         "stale: python scripts/report.py docs/results/runs --out docs/results/report "
         "--page docs/results.md"
     )
+
+
+def _tables(root: Path) -> list[Path]:
+    return sorted(p.relative_to(root) for p in root.rglob("*") if p.suffix in {".md", ".csv"})
+
+
+def test_committed_long_runs_report_is_what_its_summaries_give(tmp_path, monkeypatch):
+    """docs/results/long_runs/report's tables are up to date with the summaries beside it."""
+    monkeypatch.chdir(ROOT)  # the report names its runs' directory as given
+    long_runs = Path("docs", "results", "long_runs")
+    report.report_sweep(long_runs / "hard_v3_80k", tmp_path)
+    committed = ROOT / long_runs / "report"
+    assert _tables(committed) == _tables(tmp_path)
+    for name in _tables(committed):
+        assert (tmp_path / name).read_text() == (committed / name).read_text(), (
+            f"stale {name}: python scripts/report.py docs/results/long_runs/hard_v3_80k "
+            "--out docs/results/long_runs/report"
+        )
