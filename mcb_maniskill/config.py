@@ -27,6 +27,7 @@ ENV_PAIRS: dict[str, tuple[str, str]] = {
     "MCBNavHardV2": ("MCBNavHard-v2", "MCBNavHardUnseen-v2"),
     "MCBNavHardV3": ("MCBNavHard-v3", "MCBNavHardUnseen-v3"),
     "MCBNavHardV4": ("MCBNavHard-v4", "MCBNavHardUnseen-v4"),
+    "MCBNavHardV5": ("MCBNavHard-v5", "MCBNavHardUnseen-v5"),
 }
 """Task pairs: name -> (training family, unseen family). A run trains on one env id and
 is evaluated on env ids of the same pair (by default both)."""

@@ -1,6 +1,7 @@
 """The hard task pairs: ``MCBNav-v0``'s navigation task in denser, trapped layouts
 (``MCBNavHard-v0``), with the floor filled (v1, v2), every start in clutter (v3) or fewer
-shapes and starts closer still (v4), each with its unseen family."""
+shapes and starts closer still (v4) or shorter tasks from v3's starts (v5), each with its
+unseen family."""
 
 from mani_skill.utils.registration import register_env
 
@@ -249,3 +250,39 @@ class MCBNavHardSparseUnseenEnv(MCBNavHardUnseenEnv):
 
     LAYOUT_FAMILY = "sparse_hard_unseen"
     START_GAP_MAX = 0.10
+
+
+@register_env("MCBNavHard-v5", max_episode_steps=MAX_EPISODE_STEPS)
+class MCBNavHardShortEnv(MCBNavHardTightEnv):
+    """
+    **Task Description:**
+    ``MCBNavHard-v3`` with shorter tasks: the same layouts and the same starts in
+    clutter (a footprint gap to the nearest edge of at most 0.15 m), with a goal at least
+    2.0 m from the start (``MIN_START_GOAL_DISTANCE``; v3: 3.5 m). The random-policy
+    rate measures the clutter round the start, so it stays v3's, while a task crosses
+    fewer narrow passages: over 10 training layouts a start/goal pair lies 3.9 m apart on average
+    (v3: 4.8 m), 79 % of the pairs lie in different strips (v3: 87 %) and 25 % at the two
+    ends of the arena (v3: 44 %). A separate version, so that the runs on the other hard
+    pairs keep their tasks.
+
+    **Randomizations:** as ``MCBNavHard-v3``, with goals nearer as above.
+
+    **Success Conditions:** as ``MCBNav-v0``.
+    """
+
+    MIN_START_GOAL_DISTANCE = 2.0
+
+
+@register_env("MCBNavHardUnseen-v5", max_episode_steps=MAX_EPISODE_STEPS)
+class MCBNavHardShortUnseenEnv(MCBNavHardTightUnseenEnv):
+    """
+    **Task Description:**
+    The unseen family of the v5 hard pair: ``MCBNavHardUnseen-v3``'s layouts and starts,
+    with goals at least 2.0 m from the start, as in ``MCBNavHard-v5``.
+
+    **Randomizations:** as ``MCBNavHard-v5``.
+
+    **Success Conditions:** as ``MCBNav-v0``.
+    """
+
+    MIN_START_GOAL_DISTANCE = 2.0

@@ -30,6 +30,8 @@ FAMILY_OF = {
     "MCBNavHardUnseen-v3": "hard_unseen",
     "MCBNavHard-v4": "sparse_hard",
     "MCBNavHardUnseen-v4": "sparse_hard_unseen",
+    "MCBNavHard-v5": "hard",
+    "MCBNavHardUnseen-v5": "hard_unseen",
 }
 ROBOT_DIAMETER = 0.36
 HALF_SIZE = MCBNavEnv.ARENA_HALF_SIZE  # the layouts the envs build
@@ -138,6 +140,24 @@ def test_sparse_pair_starts_closer_to_an_edge_than_v3(twins, env_id):
     env = twins[env_id][0].unwrapped
     assert env.START_GAP_MAX < twins["MCBNavHard-v3"][0].unwrapped.START_GAP_MAX
     assert_starts_within_the_gap_limit(env, start_gaps(twins[env_id][0]))
+
+
+@pytest.mark.parametrize(
+    ("short", "tight"),
+    [("MCBNavHard-v5", "MCBNavHard-v3"), ("MCBNavHardUnseen-v5", "MCBNavHardUnseen-v3")],
+)
+def test_short_pair_keeps_v3s_layout_and_starts_with_nearer_goals(twins, short, tight):
+    env, reference = twins[short][0].unwrapped, twins[tight][0].unwrapped
+    assert torch.equal(env.segments, reference.segments)
+    assert env.START_GAP_MAX == reference.START_GAP_MAX
+    assert env.MIN_START_GOAL_DISTANCE < reference.MIN_START_GOAL_DISTANCE
+    assert_starts_within_the_gap_limit(env, start_gaps(twins[short][0]))
+    distances = []
+    for seed in range(30):
+        twins[short][0].reset(seed=seed)
+        distances.append((env.goal - env.agent.pose2d[:, :2]).norm().item())
+    assert min(distances) >= env.MIN_START_GOAL_DISTANCE - 1e-4
+    assert min(distances) < reference.MIN_START_GOAL_DISTANCE  # goals v3 never draws
 
 
 def test_a_layout_with_no_tight_start_is_refused():
