@@ -268,6 +268,12 @@ class MCBNavHardShortEnv(MCBNavHardTightEnv):
     **Randomizations:** as ``MCBNavHard-v3``, with goals nearer as above.
 
     **Success Conditions:** as ``MCBNav-v0``.
+
+    **Calibration** (CPU, 2026-12-18):
+    - ``python scripts/random_collisions.py MCBNavHard-v5 MCBNavHardUnseen-v5 --layouts 20
+      --steps 2000``: a uniformly random policy collides 0.0869 times per step here and
+      0.0961 on ``MCBNavHardUnseen-v5``, 2.05x and 2.37x the MCBNav pair's 0.0423 and
+      0.0406 (v3: 0.0866 and 0.0963).
     """
 
     MIN_START_GOAL_DISTANCE = 2.0
