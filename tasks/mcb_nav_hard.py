@@ -260,10 +260,10 @@ class MCBNavHardShortEnv(MCBNavHardTightEnv):
     clutter (a footprint gap to the nearest edge of at most 0.15 m), with a goal at least
     2.0 m from the start (``MIN_START_GOAL_DISTANCE``; v3: 3.5 m). The random-policy
     rate measures the clutter round the start, so it stays v3's, while a task crosses
-    fewer narrow passages: over 10 training layouts a start/goal pair lies 3.9 m apart on average
-    (v3: 4.8 m), 79 % of the pairs lie in different strips (v3: 87 %) and 25 % at the two
-    ends of the arena (v3: 44 %). A separate version, so that the runs on the other hard
-    pairs keep their tasks.
+    fewer narrow passages: over 10 training layouts a start/goal pair lies 3.9 m apart on
+    average (v3: 4.8 m), and its path must cross a divider for 79 % of the pairs (v3:
+    87 %) and both dividers for 25 % (v3: 44 %). A separate version, so that the runs on
+    the other hard pairs keep their tasks.
 
     **Randomizations:** as ``MCBNavHard-v3``, with goals nearer as above.
 
@@ -274,6 +274,13 @@ class MCBNavHardShortEnv(MCBNavHardTightEnv):
       --steps 2000``: a uniformly random policy collides 0.0869 times per step here and
       0.0961 on ``MCBNavHardUnseen-v5``, 2.05x and 2.37x the MCBNav pair's 0.0423 and
       0.0406 (v3: 0.0866 and 0.0963).
+    - ``python scripts/train.py env_id=MCBNavHard-v5 method=scr seed=S total_steps=50000``
+      (seeds 0-5): SCR first reaches 80 % SR on this family at 27,500-47,500 steps for 5
+      seeds (40,000 on average; 42,083 with seed 0, which never arrives, counted at
+      52,500), 2 of them inside the 25,000-40,000 aimed for; the same seeds average 44,583
+      on ``MCBNavHard-v3`` and the ten of ``MCBNavHard-v0`` 42,250. So this pair meets the
+      random-policy aim and misses the other on average by about as much as v0 does. The
+      runs are in docs/results.md.
     """
 
     MIN_START_GOAL_DISTANCE = 2.0
