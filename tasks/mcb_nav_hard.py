@@ -275,12 +275,12 @@ class MCBNavHardShortEnv(MCBNavHardTightEnv):
       0.0961 on ``MCBNavHardUnseen-v5``, 2.05x and 2.37x the MCBNav pair's 0.0423 and
       0.0406 (v3: 0.0866 and 0.0963).
     - ``python scripts/train.py env_id=MCBNavHard-v5 method=scr seed=S total_steps=50000``
-      (seeds 0-5): SCR first reaches 80 % SR on this family at 27,500-47,500 steps for 5
-      seeds (40,000 on average; 42,083 with seed 0, which never arrives, counted at
-      52,500), 2 of them inside the 25,000-40,000 aimed for; the same seeds average 44,583
-      on ``MCBNavHard-v3`` and the ten of ``MCBNavHard-v0`` 42,250. So this pair meets the
-      random-policy aim and misses the other on average by about as much as v0 does. The
-      runs are in docs/results.md.
+      (seeds 0-9): SCR first reaches 80 % SR on this family at 27,500-47,500 steps for 8
+      seeds (38,438 on average; 41,250 with seeds 0 and 6, which never arrive, counted at
+      52,500), 5 of them inside the 25,000-40,000 aimed for; the same seeds average 46,500
+      on ``MCBNavHard-v3`` (4 censored) and on ``MCBNavHard-v0`` 42,250 (2 censored). So
+      this pair meets the random-policy aim and misses the other on average by 1,250
+      steps. The runs are in docs/results.md.
     """
 
     MIN_START_GOAL_DISTANCE = 2.0
