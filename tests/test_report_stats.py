@@ -96,3 +96,13 @@ def test_runs_are_read_at_the_common_horizon_of_the_shortest():
     assert both.values["SCR", "steps_80"].tolist() == [5000.0, 3000.0]  # long: censored at H
     assert both.censored["SCR", "steps_80"] == 1
     assert both.values["SCR", "final_sr"].tolist() == [0.6, 0.5]  # SR at step 4000
+
+
+def test_late_window_sr_is_the_mean_over_the_last_tenth_of_the_common_horizon():
+    sr = (0.1, 0.2, 0.3, 0.5, 0.6, 0.7, 0.8, 0.2, 0.9, 0.7)  # 1000 .. 10000
+    samples = stats.Samples.of([make_run("scr", 0, sr)], TRAIN)
+    assert samples.values["SCR", "late_sr"] == pytest.approx([0.8])  # steps 9000 and 10000
+    short = stats.Samples.of([make_run("scr", 0, sr), make_run("scr", 1, sr[:8])], TRAIN)
+    assert short.horizon == 8000  # window [7200, 8000]: the evaluation at 8000 alone
+    assert short.values["SCR", "late_sr"] == pytest.approx([0.2, 0.2])
+    assert short.values["SCR", "final_sr"] == pytest.approx([0.2, 0.2])

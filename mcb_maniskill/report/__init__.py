@@ -5,7 +5,8 @@ Modules, in the order data flows through them:
 - :mod:`.runs`: read a run directory (``config.yaml``, ``eval.csv``, ``replay_stats.json``);
 - :mod:`.conditions`: group runs into conditions (K = 1 runs shared across contact models);
 - :mod:`.summaries`: the paper's summaries over seeds (mean ± std);
-- :mod:`.stats`: bootstrap intervals, early-window AUC and the probability of improvement;
+- :mod:`.stats`: bootstrap intervals, early- and late-window SR and the probability of
+  improvement;
 - :mod:`.tables` and :mod:`.figures`: a condition's tables (Markdown + CSV) and PNG figures;
 - :mod:`.paper`: the paper's numbers, and the filter ablation beside its tables;
 - :mod:`.claims`: the paper's claims, their verdicts and the decision rule;

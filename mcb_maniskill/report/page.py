@@ -34,7 +34,6 @@ from .stats import (
     EARLY_AUC,
     EARLY_FRACTION,
     FINAL_SR,
-    MEASURES,
     STEPS_MEASURES,
     Comparison,
     Samples,
@@ -65,11 +64,14 @@ def overview_table(conditions: Sequence[Condition]) -> Table:
         Column(FINAL_SR.key, "Final SR [95 % CI]", 3),
         Column(EARLY_AUC.key, "Early-window AUC [95 % CI]", 3),
     )
+    measures = (*STEPS_MEASURES, FINAL_SR, EARLY_AUC)
     cells: list[tuple[Cell, ...]] = []
     for condition in conditions:
-        found = {(e.method, e.env_id, e.measure.key): e for e in estimates(condition.runs)}
+        found = {
+            (e.method, e.env_id, e.measure.key): e for e in estimates(condition.runs, measures)
+        }
         for method, env_id in dict.fromkeys((m, env) for m, env, _ in found):
-            row = [found.get((method, env_id, m.key)) for m in MEASURES]
+            row = [found.get((method, env_id, m.key)) for m in measures]
             if None in row:
                 continue
             evaluated = [r for r in condition.runs if env_id in r.curves]

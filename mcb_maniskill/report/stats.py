@@ -20,7 +20,10 @@ evaluation env, the measures (:data:`MEASURES`) are:
 - the final SR, at the run's last evaluation at or before H;
 - the early-window AUC: the normalised area under the SR curve over the first
   :data:`EARLY_FRACTION` of training, i.e. the mean SR over the evaluation steps in (0, W] with
-  W = 40 % of H, the same W for every method.
+  W = 40 % of H, the same W for every method;
+- the late-window SR: the mean SR over the evaluation steps in [H - L, H] with L =
+  :data:`LATE_FRACTION` of H (at H = 50,000 and one evaluation every 2,500 steps, the last
+  three), a final SR less tied to one evaluation's noise.
 
 A comparison of method X with a baseline B has an *effect* (> 0 favours X): the relative
 reduction of mean steps ``1 - mean(X) / mean(B)`` for steps, the difference of means for SR and
@@ -43,6 +46,7 @@ CONFIDENCE = 0.95
 N_RESAMPLES = 9_999
 BOOTSTRAP_SEED = 0
 EARLY_FRACTION = 0.4
+LATE_FRACTION = 0.1
 
 Statistic = Callable[..., np.ndarray]  # statistic(*samples, axis=-1), vectorised over resamples
 
@@ -115,12 +119,14 @@ def range_reduction(n_first: int) -> Statistic:
 
 @dataclass(frozen=True)
 class Measure:
-    """A per-run number in one env: steps to an SR threshold, the final SR or the early AUC."""
+    """A per-run number in one env: steps to an SR threshold, the final SR, or the mean SR over
+    a window of evaluations (the early AUC, the late-window SR)."""
 
     key: str
     label: str
     higher_is_better: bool
     threshold: float | None = None
+    window: tuple[float, float] | None = None  # fractions of H; evaluations at steps > 0
 
     def value(self, run: Run, curve: Curve, horizon: int) -> tuple[float, bool]:
         """The run's value read at ``horizon`` and whether it is censored (a threshold not
@@ -131,18 +137,20 @@ class Measure:
             if step is None:
                 return float(horizon + run.eval_every), True
             return float(step), False
-        if self.key == "final_sr":
+        if self.window is None:  # final SR
             return (seen.final("sr") if seen.steps.size else math.nan), False
-        early = (seen.steps > 0) & (seen.steps <= EARLY_FRACTION * horizon)  # early-window AUC
-        return (float(seen.metrics["sr"][early].mean()) if early.any() else math.nan), False
+        low, high = (f * horizon for f in self.window)
+        inside = (seen.steps > 0) & (seen.steps >= low) & (seen.steps <= high)
+        return (float(seen.metrics["sr"][inside].mean()) if inside.any() else math.nan), False
 
 
 STEPS_MEASURES = tuple(
     Measure(f"steps_{t * 100:.0f}", f"steps to {t:.0%} SR", False, t) for t in THRESHOLDS
 )
 FINAL_SR = Measure("final_sr", "final SR", True)
-EARLY_AUC = Measure("early_auc", "early-window AUC", True)
-MEASURES = (*STEPS_MEASURES, FINAL_SR, EARLY_AUC)
+EARLY_AUC = Measure("early_auc", "early-window AUC", True, window=(0.0, EARLY_FRACTION))
+LATE_SR = Measure("late_sr", "late-window SR", True, window=(1.0 - LATE_FRACTION, 1.0))
+MEASURES = (*STEPS_MEASURES, FINAL_SR, EARLY_AUC, LATE_SR)
 
 
 def common_horizon(runs: Sequence[Run], env_id: str) -> int:

@@ -19,6 +19,8 @@ from .stats import (
     EARLY_AUC,
     EARLY_FRACTION,
     FINAL_SR,
+    LATE_FRACTION,
+    LATE_SR,
     N_RESAMPLES,
     STEPS_MEASURES,
     Comparison,
@@ -302,7 +304,7 @@ def steps_intervals_table(runs: Sequence[Run]) -> Table:
 
 
 def sr_intervals_table(runs: Sequence[Run]) -> Table:
-    """Final SR and early-window AUC with intervals, and the difference vs SCR."""
+    """Final SR, early-window AUC and late-window SR with intervals, and the difference vs SCR."""
     cols = (
         *METHOD_ENV,
         Column("measure", "Measure"),
@@ -313,12 +315,13 @@ def sr_intervals_table(runs: Sequence[Run]) -> Table:
     )
     cells: list[tuple[Cell, ...]] = [
         (e.method, e.env_id, e.measure.label, e.runs, e.value, *_versus(c))
-        for e, c in _with_comparisons(runs, (FINAL_SR, EARLY_AUC))
+        for e, c in _with_comparisons(runs, (FINAL_SR, EARLY_AUC, LATE_SR))
     ]
     measures_note = (
         "Final SR: the last evaluation at or before H. Early-window AUC: mean SR over the "
-        f"evaluations in (0, {EARLY_FRACTION:g} H]."
+        f"evaluations in (0, {EARLY_FRACTION:g} H]. Late-window SR: mean SR over the "
+        f"evaluations in [{1 - LATE_FRACTION:g} H, H]."
     )
-    title = "Final SR and early-window AUC: bootstrap intervals over seeds"
+    title = "Final SR, early-window AUC and late-window SR: bootstrap intervals over seeds"
     notes = f"{STATS_NOTES} {_horizon_note(runs)} {measures_note}"
     return Table("sr_intervals", title, cols, cells, notes)
