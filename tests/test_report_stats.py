@@ -7,7 +7,7 @@ import pytest
 from test_report import TRAIN, make_run
 
 from mcb_maniskill.report import stats
-from mcb_maniskill.report.tables import steps_intervals_table
+from mcb_maniskill.report.tables import paired_table, steps_intervals_table
 
 SCR_SR = (0.1, 0.2, 0.3, 0.5, 0.6, 0.7, 0.8, 0.8, 0.9, 0.9)  # 50 % at 4000, 80 % at 7000
 K2_SR = (0.3, 0.5, 0.7, 0.8, 0.9, 0.9, 0.9, 1.0, 1.0, 1.0)  # 50 % at 2000, 80 % at 4000
@@ -106,3 +106,24 @@ def test_late_window_sr_is_the_mean_over_the_last_tenth_of_the_common_horizon():
     assert short.horizon == 8000  # window [7200, 8000]: the evaluation at 8000 alone
     assert short.values["SCR", "late_sr"] == pytest.approx([0.2, 0.2])
     assert short.values["SCR", "final_sr"] == pytest.approx([0.2, 0.2])
+
+
+def test_paired_comparison_takes_the_shared_seeds_and_resamples_them_as_pairs():
+    finals = (0.3, 0.8, 0.4, 0.7, 0.5, 0.6)  # SCR's final SR by seed: a wide spread
+    runs = [make_run("scr", s, (0.1,) * 9 + (f,)) for s, f in enumerate(finals)]
+    # MCB-K2 ends 5 pp above SCR on every seed it shares with it; seed 9 has no SCR run
+    runs += [make_run("mcb_k2", s, (0.1,) * 9 + (finals[s] + 0.05,), budget=2) for s in range(5)]
+    runs.append(make_run("mcb_k2", 9, (0.1,) * 9 + (0.0,), budget=2))
+    samples = stats.Samples.of(runs, TRAIN)
+    assert samples.by_seed("MCB-K2", stats.FINAL_SR)[9] == 0.0
+    c = samples.paired(stats.FINAL_SR, "MCB-K2", "SCR")
+    assert (c.pairs, c.correlation) == (5, pytest.approx(1.0))
+    assert c.paired.estimate == pytest.approx(0.05) == c.unpaired.estimate
+    assert c.paired.low == pytest.approx(0.05) and c.paired.high == pytest.approx(0.05)
+    assert c.unpaired.low < 0 < c.unpaired.high  # the seed spread hides it without pairing
+    unshared = stats.Samples.of([runs[0], runs[-1]], TRAIN)
+    assert unshared.paired(stats.FINAL_SR, "MCB-K2", "SCR") is None
+    table = paired_table(runs)
+    row = next(r for r in table.rows if r[2] == stats.FINAL_SR.label)
+    assert row[:5] == ("MCB-K2", TRAIN, "final SR", "pp", 5)
+    assert row[7].estimate == pytest.approx(5.0)

@@ -29,6 +29,12 @@ A comparison of method X with a baseline B has an *effect* (> 0 favours X): the 
 reduction of mean steps ``1 - mean(X) / mean(B)`` for steps, the difference of means for SR and
 AUC; and the probability of improvement P(X > B), the probability that a random seed of X does
 better than a random seed of B (Mann-Whitney, ties count 1/2).
+
+A seed number fixes a run's initial network weights and its reset sequence, so runs of two
+methods with the same seed are not independent. A *paired* comparison
+(:meth:`Samples.paired`) takes only the seed numbers that both methods ran and resamples them
+as pairs (``paired=True``): where the pairs are positively correlated its interval is narrower
+than the stratified one over the same seeds.
 """
 
 from __future__ import annotations
@@ -63,8 +69,12 @@ class Interval:
         return Interval(self.estimate * factor, self.low * factor, self.high * factor)
 
 
-def bootstrap_interval(samples: Sequence[Sequence[float]], statistic: Statistic) -> Interval:
-    """``statistic`` of the samples with its stratified percentile bootstrap interval."""
+def bootstrap_interval(
+    samples: Sequence[Sequence[float]], statistic: Statistic, paired: bool = False
+) -> Interval:
+    """``statistic`` of the samples with its percentile bootstrap interval: stratified (each
+    sample resampled on its own), or with ``paired`` the samples' i-th elements resampled
+    together (the samples must then have one length)."""
     data = tuple(np.asarray(s, dtype=float) for s in samples)
     if any(d.size == 0 for d in data):
         return Interval(math.nan, math.nan, math.nan)
@@ -76,7 +86,7 @@ def bootstrap_interval(samples: Sequence[Sequence[float]], statistic: Statistic)
         statistic,
         n_resamples=N_RESAMPLES,
         vectorized=True,
-        paired=False,
+        paired=paired,
         axis=-1,
         confidence_level=CONFIDENCE,
         method="percentile",
@@ -186,6 +196,21 @@ class Comparison:
 
 
 @dataclass(frozen=True)
+class PairedComparison:
+    """Method vs baseline on one measure in one env over the seed numbers that both ran: the
+    effect with its stratified and its paired interval, and the pairs' correlation."""
+
+    measure: Measure
+    method: str
+    baseline: str
+    env_id: str
+    pairs: int
+    correlation: float  # Pearson r of the paired values; NaN where either side is constant
+    unpaired: Interval
+    paired: Interval
+
+
+@dataclass(frozen=True)
 class Samples:
     """Each measure's per-seed values for every method in one env, all read at the runs'
     common ``horizon``."""
@@ -194,22 +219,24 @@ class Samples:
     horizon: int
     values: dict[tuple[str, str], np.ndarray]  # (method, measure key) -> values by seed
     censored: dict[tuple[str, str], int]
+    seeds: dict[tuple[str, str], np.ndarray]  # the seed of each value
 
     @classmethod
     def of(cls, runs: Sequence[Run], env_id: str) -> Samples:
         """The samples of ``runs`` evaluated in ``env_id``, read at their :func:`common_horizon`."""
         evaluated = [r for r in runs if env_id in r.curves]
         common = common_horizon(evaluated, env_id)
-        values, censored = {}, {}
+        values, censored, seeds = {}, {}, {}
         for method, same in by_method(evaluated).items():
             same = sorted(same, key=lambda r: r.seed)
             for measure in MEASURES:
-                pairs = [measure.value(r, r.curves[env_id], common) for r in same]
-                found = np.array([v for v, _ in pairs if not math.isnan(v)])
-                if found.size:
-                    values[method, measure.key] = found
-                    censored[method, measure.key] = sum(c for _, c in pairs)
-        return cls(env_id, common, values, censored)
+                read = [(r.seed, *measure.value(r, r.curves[env_id], common)) for r in same]
+                found = [(seed, v) for seed, v, _ in read if not math.isnan(v)]
+                if found:
+                    seeds[method, measure.key] = np.array([seed for seed, _ in found])
+                    values[method, measure.key] = np.array([v for _, v in found])
+                    censored[method, measure.key] = sum(c for _, _, c in read)
+        return cls(env_id, common, values, censored, seeds)
 
     def methods(self) -> list[str]:
         return list(dict.fromkeys(m for m, _ in self.values))
@@ -230,7 +257,7 @@ class Samples:
         if x is None or base is None:
             return None
         sign = 1.0 if measure.higher_is_better else -1.0
-        effect = mean_difference if measure.higher_is_better else relative_reduction
+        effect = _effect(measure)
         return Comparison(
             measure,
             method,
@@ -241,6 +268,40 @@ class Samples:
             min(x.size, base.size),
             self.censored[method, measure.key] + self.censored[baseline, measure.key],
         )
+
+    def by_seed(self, method: str, measure: Measure) -> dict[int, float]:
+        """``method``'s values of ``measure`` by seed (empty where it has none)."""
+        key = (method, measure.key)
+        if key not in self.values:
+            return {}
+        return dict(zip(self.seeds[key].tolist(), self.values[key].tolist(), strict=True))
+
+    def paired(self, measure: Measure, method: str, baseline: str) -> PairedComparison | None:
+        """``method`` vs ``baseline`` over the seed numbers that both have a value for, or None
+        when they share none."""
+        own, base = self.by_seed(method, measure), self.by_seed(baseline, measure)
+        shared = sorted(own.keys() & base.keys())
+        if not shared:
+            return None
+        x = np.array([own[s] for s in shared])
+        b = np.array([base[s] for s in shared])
+        constant = np.ptp(x) == 0 or np.ptp(b) == 0
+        return PairedComparison(
+            measure,
+            method,
+            baseline,
+            self.env_id,
+            len(shared),
+            math.nan if constant else float(np.corrcoef(x, b)[0, 1]),
+            bootstrap_interval([x, b], _effect(measure)),
+            bootstrap_interval([x, b], _effect(measure), paired=True),
+        )
+
+
+def _effect(measure: Measure) -> Statistic:
+    """A comparison's effect statistic: a difference of means, or for steps (lower is better)
+    the relative reduction of the mean."""
+    return mean_difference if measure.higher_is_better else relative_reduction
 
 
 def _samples_by_env(runs: Sequence[Run]) -> list[Samples]:
@@ -270,5 +331,20 @@ def comparisons(
         if method != baseline
         for samples in by_env
         for c in (samples.comparison(m, method, baseline) for m in measures)
+        if c is not None
+    ]
+
+
+def paired_comparisons(
+    runs: Sequence[Run], measures: Sequence[Measure] = MEASURES, baseline: str = BASELINE
+) -> list[PairedComparison]:
+    """Every method but ``baseline`` against it over their shared seeds, per measure and env."""
+    by_env = _samples_by_env(runs)
+    return [
+        c
+        for method in by_method(runs)
+        if method != baseline
+        for samples in by_env
+        for c in (samples.paired(m, method, baseline) for m in measures)
         if c is not None
     ]

@@ -21,6 +21,7 @@ from .stats import (
     FINAL_SR,
     LATE_FRACTION,
     LATE_SR,
+    MEASURES,
     N_RESAMPLES,
     STEPS_MEASURES,
     Comparison,
@@ -30,6 +31,7 @@ from .stats import (
     common_horizon,
     comparisons,
     estimates,
+    paired_comparisons,
 )
 from .summaries import FinalMetrics, ReplaySummary, SrRange, Stat, ThresholdSteps
 
@@ -325,3 +327,40 @@ def sr_intervals_table(runs: Sequence[Run]) -> Table:
     title = "Final SR, early-window AUC and late-window SR: bootstrap intervals over seeds"
     notes = f"{STATS_NOTES} {_horizon_note(runs)} {measures_note}"
     return Table("sr_intervals", title, cols, cells, notes)
+
+
+def paired_table(runs: Sequence[Run]) -> Table:
+    """Each method against SCR over the seed numbers both ran: stratified and paired intervals."""
+    cols = (
+        *METHOD_ENV,
+        Column("measure", "Measure"),
+        Column("unit", "Effect in"),
+        Column("pairs", "Pairs"),
+        Column("correlation", "r", 2),
+        Column("unpaired", "Effect, seeds resampled per method [95 % CI]", 1),
+        Column("paired", "Effect, seed pairs resampled [95 % CI]", 1),
+    )
+    cells: list[tuple[Cell, ...]] = [
+        (
+            c.method,
+            c.env_id,
+            c.measure.label,
+            "pp" if c.measure.higher_is_better else "% fewer steps",
+            c.pairs,
+            c.correlation,
+            c.unpaired.scaled(100.0),
+            c.paired.scaled(100.0),
+        )
+        for c in paired_comparisons(runs, MEASURES)
+    ]
+    notes = (
+        "A seed number fixes a run's initial network weights and its reset sequence, so runs "
+        "of two methods with the same seed are not independent. Each row takes only the seeds "
+        "that the method and SCR both ran (*Pairs*); r is the Pearson correlation of their "
+        "values over those seeds (— where one side is constant). The two intervals are over "
+        "the same seeds: seeds resampled within each method, as in the tables above, or seed "
+        "pairs resampled together (scipy.stats.bootstrap, paired=True). A positive r makes "
+        f"the paired interval the narrower. {_horizon_note(runs)} {CENSORED_NOTE}"
+    )
+    title = "Paired by seed: each method against SCR over the seeds both ran"
+    return Table("paired", title, cols, cells, notes)

@@ -23,6 +23,7 @@ from .summaries import final_metrics, replay_summary, sr_range_over_k, steps_to_
 from .tables import (
     Table,
     final_metrics_table,
+    paired_table,
     replay_table,
     runs_table,
     sr_curves_table,
@@ -44,6 +45,7 @@ def _tables(runs: Sequence[Run]) -> list[Table]:
         steps_to_threshold_table(steps_to_threshold(runs)),
         steps_intervals_table(runs),
         sr_intervals_table(runs),
+        paired_table(runs),
         sr_range_table(sr_range_over_k(runs)),
         replay_table(replay_summary(runs)),
         *(sr_curves_table(runs, env_id) for env_id in env_ids(runs)),
