@@ -42,6 +42,7 @@ from __future__ import annotations
 import math
 from collections.abc import Callable, Sequence
 from dataclasses import dataclass
+from typing import TypeVar
 
 import numpy as np
 import scipy.stats
@@ -54,6 +55,7 @@ BOOTSTRAP_SEED = 0
 EARLY_FRACTION = 0.4
 LATE_FRACTION = 0.1
 
+T = TypeVar("T")
 Statistic = Callable[..., np.ndarray]  # statistic(*samples, axis=-1), vectorised over resamples
 
 
@@ -320,31 +322,34 @@ def estimates(runs: Sequence[Run], measures: Sequence[Measure] = MEASURES) -> li
     ]
 
 
-def comparisons(
-    runs: Sequence[Run], measures: Sequence[Measure] = MEASURES, baseline: str = BASELINE
-) -> list[Comparison]:
-    """Every method but ``baseline`` against it, per measure and env."""
+def _each_against_baseline(
+    runs: Sequence[Run],
+    measures: Sequence[Measure],
+    baseline: str,
+    compare: Callable[[Samples, Measure, str, str], T | None],
+) -> list[T]:
+    """``compare(samples, measure, method, baseline)`` for every method but ``baseline``, per
+    measure and env, the Nones left out."""
     by_env = _samples_by_env(runs)
     return [
         c
         for method in by_method(runs)
         if method != baseline
         for samples in by_env
-        for c in (samples.comparison(m, method, baseline) for m in measures)
+        for c in (compare(samples, m, method, baseline) for m in measures)
         if c is not None
     ]
+
+
+def comparisons(
+    runs: Sequence[Run], measures: Sequence[Measure] = MEASURES, baseline: str = BASELINE
+) -> list[Comparison]:
+    """Every method but ``baseline`` against it, per measure and env."""
+    return _each_against_baseline(runs, measures, baseline, Samples.comparison)
 
 
 def paired_comparisons(
     runs: Sequence[Run], measures: Sequence[Measure] = MEASURES, baseline: str = BASELINE
 ) -> list[PairedComparison]:
     """Every method but ``baseline`` against it over their shared seeds, per measure and env."""
-    by_env = _samples_by_env(runs)
-    return [
-        c
-        for method in by_method(runs)
-        if method != baseline
-        for samples in by_env
-        for c in (samples.paired(m, method, baseline) for m in measures)
-        if c is not None
-    ]
+    return _each_against_baseline(runs, measures, baseline, Samples.paired)
