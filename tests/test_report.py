@@ -417,3 +417,30 @@ def test_sr_curves_table_lists_every_run_and_step(tmp_path: Path):
     assert [(row[0], row[1]) for row in table.rows] == [("MCB-K2", 1), ("SCR", 0)]
     assert table.rows[0][2:] == (0.3, 0.9, 0.9, 0.9, 0.95)
     assert len(table.columns) == 2 + len(STEPS)
+
+
+def test_cli_baseline_sets_what_the_tables_compare_with_but_not_the_claims(sweep, tmp_path):
+    default, other = tmp_path / "scr", tmp_path / "k2"
+    assert load_cli().main([str(sweep), "--out", str(default)]) == 0
+    assert load_cli().main([str(sweep), "--out", str(other), "--baseline", "MCB-K2"]) == 0
+    assert "Every comparison is against MCB-K2." in (other / "report.md").read_text()
+    steps = read_csv(other / "steps_to_threshold.csv")
+    key = ("SCR", TRAIN, "50.0")
+    row = next(r for r in steps if (r["method"], r["env_id"], r["threshold_pct"]) == key)
+    assert float(row["reduction_pct"]) == pytest.approx(-100.0)  # 3,333 steps against 1,667
+    finals = {
+        r["method"]: r for r in read_csv(other / "sr_intervals.csv") if r["measure"] == "final SR"
+    }
+    assert float(finals["SCR"]["difference_pp"]) == pytest.approx(-16.6667, abs=1e-3)
+    assert finals["MCB-K2"]["difference_pp"] == "nan"  # the baseline itself
+    paired = read_csv(other / "paired.csv")
+    row = next(r for r in paired if (r["method"], r["measure"]) == ("SCR", "final SR"))
+    assert (row["pairs"], float(row["paired"])) == ("3", pytest.approx(-16.6667, abs=1e-3))
+    assert "against MCB-K2 over the seeds" in (other / "paired.md").read_text()
+    assert (other / "claims.csv").read_text() == (default / "claims.csv").read_text()
+
+
+def test_cli_refuses_a_baseline_without_runs(sweep, tmp_path):
+    with pytest.raises(report.ReportError, match=r"baseline 'MCB-K7' has no runs; methods: .*SCR"):
+        load_cli().main([str(sweep), "--out", str(tmp_path / "out"), "--baseline", "MCB-K7"])
+    assert not (tmp_path / "out").exists()

@@ -17,13 +17,14 @@ Modules, in the order data flows through them:
 from .claims import ClaimRow, evaluate_claims, verdict, write_claims
 from .conditions import Condition, group_conditions, load_conditions, load_runs, single_condition
 from .paper import PAPER
-from .runs import ReportError, Run, env_ids, load_run, method_label, read_runs
+from .runs import BASELINE, ReportError, Run, env_ids, load_run, method_label, read_runs
 from .stats import Interval, Samples, bootstrap_interval, comparisons, estimates, prob_greater
 from .summaries import final_metrics, replay_summary, sr_range_over_k, steps_to_threshold
 from .tables import sr_curves_table
 from .writer import report_sweep, write_condition_report, write_report
 
 __all__ = [
+    "BASELINE",
     "PAPER",
     "ClaimRow",
     "Condition",

@@ -63,7 +63,7 @@ class ThresholdSteps:
     threshold: float
     steps: Stat
     never: int
-    reduction: float  # (SCR - method) / SCR on the mean steps; NaN without an SCR value
+    reduction: float  # (base - method) / base on the mean steps; NaN without a baseline value
 
 
 @dataclass(frozen=True)
@@ -127,9 +127,9 @@ def final_metrics(runs: Sequence[Run]) -> list[FinalMetrics]:
 
 
 def steps_to_threshold(
-    runs: Sequence[Run], thresholds: Sequence[float] = THRESHOLDS
+    runs: Sequence[Run], thresholds: Sequence[float] = THRESHOLDS, baseline: str = BASELINE
 ) -> list[ThresholdSteps]:
-    """Training steps to first reach each SR threshold per method and env, vs SCR."""
+    """Training steps to first reach each SR threshold per method and env, vs ``baseline``."""
     found: dict[tuple[str, str, float], tuple[Stat, int]] = {}
     for method, env_id, same in by_method_and_env(runs):
         for threshold in thresholds:
@@ -138,9 +138,9 @@ def steps_to_threshold(
             found[method, env_id, threshold] = (Stat.of(reached), len(steps) - len(reached))
     rows = []
     for (method, env_id, threshold), (stat, never) in found.items():
-        base = found.get((BASELINE, env_id, threshold))
-        scr = base[0].mean if base else math.nan
-        reduction = (scr - stat.mean) / scr if scr > 0 else math.nan
+        base = found.get((baseline, env_id, threshold))
+        base_mean = base[0].mean if base else math.nan
+        reduction = (base_mean - stat.mean) / base_mean if base_mean > 0 else math.nan
         rows.append(ThresholdSteps(method, env_id, threshold, stat, never, reduction))
     return rows
 

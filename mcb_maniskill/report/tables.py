@@ -14,7 +14,7 @@ from dataclasses import dataclass
 from pathlib import Path
 
 from ..transitions import EARLY_STEPS as EARLY
-from .runs import METRICS, REPLAY_KEYS, Run, by_method, env_ids
+from .runs import BASELINE, METRICS, REPLAY_KEYS, Run, by_method, env_ids
 from .stats import (
     EARLY_AUC,
     EARLY_FRACTION,
@@ -163,14 +163,14 @@ def final_metrics_table(rows: Sequence[FinalMetrics]) -> Table:
     return Table("final_metrics", "Final-checkpoint navigation performance", cols, cells)
 
 
-def steps_to_threshold_table(rows: Sequence[ThresholdSteps]) -> Table:
+def steps_to_threshold_table(rows: Sequence[ThresholdSteps], baseline: str = BASELINE) -> Table:
     cols = (
         *METHOD_ENV,
         Column("threshold_pct", "SR threshold (%)", 0),
         Column("steps", "Steps to reach", 0),
         Column("reached", "Runs reached"),
         Column("never", "Runs never reached"),
-        Column("reduction_pct", "Reduction vs SCR (%)", 1),
+        Column("reduction_pct", f"Reduction vs {baseline} (%)", 1),
     )
     cells: list[tuple[Cell, ...]] = [
         (r.method, r.env_id, _pct(r.threshold), r.steps, r.steps.n, r.never, _pct(r.reduction))
@@ -253,12 +253,15 @@ def sr_curves_table(runs: Sequence[Run], env_id: str) -> Table:
     return Table(name, f"SR per run against training steps in {env_id}", cols, cells)
 
 
-STATS_NOTES = (
-    "Brackets: 95 % percentile bootstrap interval over seeds (scipy.stats.bootstrap, "
-    f"{N_RESAMPLES:,} resamples, seeds resampled within each method, fixed generator seed); "
-    "none with fewer than two seeds. P(…): probability that a random seed of the method does "
-    "better than a random seed of SCR (ties count 1/2)."
-)
+def _stats_notes(baseline: str) -> str:
+    return (
+        "Brackets: 95 % percentile bootstrap interval over seeds (scipy.stats.bootstrap, "
+        f"{N_RESAMPLES:,} resamples, seeds resampled within each method, fixed generator seed); "
+        "none with fewer than two seeds. P(…): probability that a random seed of the method does "
+        f"better than a random seed of {baseline} (ties count 1/2)."
+    )
+
+
 CENSORED_NOTE = (
     "A run that has not reached a threshold by H counts as H + eval_every (censored, counted "
     "in *Censored*), so a mean with censored runs is a lower bound."
@@ -274,9 +277,9 @@ def _horizon_note(runs: Sequence[Run]) -> str:
 
 
 def _with_comparisons(
-    runs: Sequence[Run], measures: Sequence[Measure]
+    runs: Sequence[Run], measures: Sequence[Measure], baseline: str
 ) -> list[tuple[Estimate, Comparison | None]]:
-    found = {(c.measure, c.method, c.env_id): c for c in comparisons(runs, measures)}
+    found = {(c.measure, c.method, c.env_id): c for c in comparisons(runs, measures, baseline)}
     return [(e, found.get((e.measure, e.method, e.env_id))) for e in estimates(runs, measures)]
 
 
@@ -285,39 +288,40 @@ def _versus(c: Comparison | None) -> tuple[Interval, Interval]:
     return (NO_INTERVAL, NO_INTERVAL) if c is None else (c.effect.scaled(100.0), c.improvement)
 
 
-def steps_intervals_table(runs: Sequence[Run]) -> Table:
-    """Mean steps to each SR threshold with intervals, and the reduction vs SCR."""
+def steps_intervals_table(runs: Sequence[Run], baseline: str = BASELINE) -> Table:
+    """Mean steps to each SR threshold with intervals, and the reduction vs ``baseline``."""
     cols = (
         *METHOD_ENV,
         Column("threshold_pct", "SR threshold (%)", 0),
         Column("runs", "Runs"),
         Column("censored", "Censored"),
         Column("steps", "Mean steps [95 % CI]", 0),
-        Column("reduction_pct", "Reduction vs SCR (%) [95 % CI]", 1),
-        Column("p_earlier", "P(earlier than SCR) [95 % CI]", 2),
+        Column("reduction_pct", f"Reduction vs {baseline} (%) [95 % CI]", 1),
+        Column("p_earlier", f"P(earlier than {baseline}) [95 % CI]", 2),
     )
     cells: list[tuple[Cell, ...]] = [
         (e.method, e.env_id, _pct(e.measure.threshold), e.runs, e.censored, e.value, *_versus(c))
-        for e, c in _with_comparisons(runs, STEPS_MEASURES)
+        for e, c in _with_comparisons(runs, STEPS_MEASURES, baseline)
     ]
     title = "Steps to an SR threshold: bootstrap intervals over seeds"
-    notes = f"{STATS_NOTES} {_horizon_note(runs)} {CENSORED_NOTE}"
+    notes = f"{_stats_notes(baseline)} {_horizon_note(runs)} {CENSORED_NOTE}"
     return Table("steps_intervals", title, cols, cells, notes)
 
 
-def sr_intervals_table(runs: Sequence[Run]) -> Table:
-    """Final SR, early-window AUC and late-window SR with intervals, and the difference vs SCR."""
+def sr_intervals_table(runs: Sequence[Run], baseline: str = BASELINE) -> Table:
+    """Final SR, early-window AUC and late-window SR with intervals, and the difference vs
+    ``baseline``."""
     cols = (
         *METHOD_ENV,
         Column("measure", "Measure"),
         Column("runs", "Runs"),
         Column("value", "Mean [95 % CI]", 3),
-        Column("difference_pp", "Difference vs SCR (pp) [95 % CI]", 1),
-        Column("p_higher", "P(higher than SCR) [95 % CI]", 2),
+        Column("difference_pp", f"Difference vs {baseline} (pp) [95 % CI]", 1),
+        Column("p_higher", f"P(higher than {baseline}) [95 % CI]", 2),
     )
     cells: list[tuple[Cell, ...]] = [
         (e.method, e.env_id, e.measure.label, e.runs, e.value, *_versus(c))
-        for e, c in _with_comparisons(runs, (FINAL_SR, EARLY_AUC, LATE_SR))
+        for e, c in _with_comparisons(runs, (FINAL_SR, EARLY_AUC, LATE_SR), baseline)
     ]
     measures_note = (
         "Final SR: the last evaluation at or before H. Early-window AUC: mean SR over the "
@@ -325,12 +329,13 @@ def sr_intervals_table(runs: Sequence[Run]) -> Table:
         f"evaluations in [{1 - LATE_FRACTION:g} H, H]."
     )
     title = "Final SR, early-window AUC and late-window SR: bootstrap intervals over seeds"
-    notes = f"{STATS_NOTES} {_horizon_note(runs)} {measures_note}"
+    notes = f"{_stats_notes(baseline)} {_horizon_note(runs)} {measures_note}"
     return Table("sr_intervals", title, cols, cells, notes)
 
 
-def paired_table(runs: Sequence[Run]) -> Table:
-    """Each method against SCR over the seed numbers both ran: stratified and paired intervals."""
+def paired_table(runs: Sequence[Run], baseline: str = BASELINE) -> Table:
+    """Each method against ``baseline`` over the seed numbers both ran: stratified and paired
+    intervals."""
     cols = (
         *METHOD_ENV,
         Column("measure", "Measure"),
@@ -351,16 +356,16 @@ def paired_table(runs: Sequence[Run]) -> Table:
             c.unpaired.scaled(100.0),
             c.paired.scaled(100.0),
         )
-        for c in paired_comparisons(runs, MEASURES)
+        for c in paired_comparisons(runs, MEASURES, baseline)
     ]
     notes = (
         "A seed number fixes a run's initial network weights and its reset sequence, so runs "
         "of two methods with the same seed are not independent. Each row takes only the seeds "
-        "that the method and SCR both ran (*Pairs*); r is the Pearson correlation of their "
+        f"that the method and {baseline} both ran (*Pairs*); r is the Pearson correlation of their "
         "values over those seeds (— where one side is constant). The two intervals are over "
         "the same seeds: seeds resampled within each method, as in the tables above, or seed "
         "pairs resampled together (scipy.stats.bootstrap, paired=True). A positive r makes "
         f"the paired interval the narrower. {_horizon_note(runs)} {CENSORED_NOTE}"
     )
-    title = "Paired by seed: each method against SCR over the seeds both ran"
+    title = f"Paired by seed: each method against {baseline} over the seeds both ran"
     return Table("paired", title, cols, cells, notes)

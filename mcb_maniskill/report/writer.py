@@ -18,7 +18,7 @@ from .claims import evaluate_claims, write_claims
 from .conditions import CONTACT_FIELD, NAMED_FIELDS, Condition, load_conditions, single_condition
 from .figures import plot_k_ablation, plot_learning_curves, plot_steps_to_threshold
 from .page import page_blocks, refresh_page
-from .runs import Run, by_method, env_ids
+from .runs import BASELINE, ReportError, Run, by_method, env_ids
 from .summaries import final_metrics, replay_summary, sr_range_over_k, steps_to_threshold
 from .tables import (
     Table,
@@ -38,14 +38,14 @@ logger = logging.getLogger(__name__)
 Plot = tuple[str, str, Callable[[Path], bool]]  # file name, title, plot(path) -> drawn
 
 
-def _tables(runs: Sequence[Run]) -> list[Table]:
+def _tables(runs: Sequence[Run], baseline: str) -> list[Table]:
     return [
         runs_table(runs),
         final_metrics_table(final_metrics(runs)),
-        steps_to_threshold_table(steps_to_threshold(runs)),
-        steps_intervals_table(runs),
-        sr_intervals_table(runs),
-        paired_table(runs),
+        steps_to_threshold_table(steps_to_threshold(runs, baseline=baseline), baseline),
+        steps_intervals_table(runs, baseline),
+        sr_intervals_table(runs, baseline),
+        paired_table(runs, baseline),
         sr_range_table(sr_range_over_k(runs)),
         replay_table(replay_summary(runs)),
         *(sr_curves_table(runs, env_id) for env_id in env_ids(runs)),
@@ -77,10 +77,13 @@ def _figures(runs: Sequence[Run]) -> list[Plot]:
     ]
 
 
-def _intro(condition: Condition, source: Path | None) -> str:
+def _intro(condition: Condition, source: Path | None, baseline: str) -> str:
     runs = f"{len(condition.runs)} runs" + (f" from `{source}`" if source is not None else "")
     setting = ", ".join(f"`{k}={condition.setting.get(k)}`" for k in NAMED_FIELDS)
-    text = f"# MCB sweep report\n\n{runs}; condition `{condition.name}` ({setting}).\n"
+    text = (
+        f"# MCB sweep report\n\n{runs}; condition `{condition.name}` ({setting}). "
+        f"Every comparison is against {baseline}.\n"
+    )
     if condition.shared:
         paths = ", ".join(f"`{r.path}`" for r in condition.shared)
         own = ", ".join(
@@ -97,11 +100,14 @@ def _intro(condition: Condition, source: Path | None) -> str:
     return text
 
 
-def write_condition_report(condition: Condition, out_dir: Path, source: Path | None = None) -> Path:
-    """Write one condition's tables (``.md`` + ``.csv``), PNG figures and ``report.md``."""
+def write_condition_report(
+    condition: Condition, out_dir: Path, source: Path | None = None, baseline: str = BASELINE
+) -> Path:
+    """Write one condition's tables (``.md`` + ``.csv``), PNG figures and ``report.md``, each
+    method compared with ``baseline``."""
     out_dir.mkdir(parents=True, exist_ok=True)
-    parts = [_intro(condition, source)]
-    for table in _tables(condition.runs):
+    parts = [_intro(condition, source, baseline)]
+    for table in _tables(condition.runs, baseline):
         table.write(out_dir)
         csv_link = f"CSV: [{table.name}.csv]({table.name}.csv)"
         parts.append(f"## {table.title}\n\n{table.to_markdown()}\n\n{csv_link}\n")
@@ -117,9 +123,11 @@ def write_condition_report(condition: Condition, out_dir: Path, source: Path | N
     return report
 
 
-def write_report(runs: Sequence[Run], out_dir: Path, source: Path | None = None) -> Path:
+def write_report(
+    runs: Sequence[Run], out_dir: Path, source: Path | None = None, baseline: str = BASELINE
+) -> Path:
     """Write the report of ``runs``, which must form one condition, into ``out_dir``."""
-    return write_condition_report(single_condition(runs), out_dir, source)
+    return write_condition_report(single_condition(runs), out_dir, source, baseline)
 
 
 def _methods(condition: Condition) -> str:
@@ -155,16 +163,32 @@ def write_index(conditions: Sequence[Condition], reports: Sequence[Path], out_di
     return index
 
 
-def report_sweep(sweep_dir: Path, out_dir: Path | None = None, page: Path | None = None) -> Path:
+def _check_baseline(conditions: Sequence[Condition], baseline: str) -> None:
+    methods = sorted({r.method for c in conditions for r in c.runs})
+    if baseline not in methods:
+        raise ReportError(f"baseline {baseline!r} has no runs; methods: {', '.join(methods)}")
+
+
+def report_sweep(
+    sweep_dir: Path,
+    out_dir: Path | None = None,
+    page: Path | None = None,
+    baseline: str = BASELINE,
+) -> Path:
     """Report every condition below ``sweep_dir`` into ``out_dir`` (default
     ``sweep_dir/report``); returns the report of a single condition, else ``index.md``.
 
-    ``page``: a Markdown page whose generated blocks are refreshed too (:mod:`.page`)."""
+    ``page``: a Markdown page whose generated blocks are refreshed too (:mod:`.page`).
+    ``baseline``: the method label (e.g. ``MCB-K2``) that the condition reports compare every
+    method with; a condition without it has no comparisons. The claims and the page's blocks
+    test the paper's claims, so they always compare with SCR."""
     conditions = load_conditions(sweep_dir)
+    _check_baseline(conditions, baseline)
     out = out_dir if out_dir is not None else sweep_dir / "report"
     single = len(conditions) == 1
     reports = [
-        write_condition_report(c, out if single else out / c.name, sweep_dir) for c in conditions
+        write_condition_report(c, out if single else out / c.name, sweep_dir, baseline)
+        for c in conditions
     ]
     claims = evaluate_claims(conditions)
     write_claims(claims, out)
