@@ -253,7 +253,7 @@ def test_steps_to_threshold_and_reduction(runs):
     scr70 = rows["SCR", TRAIN, 0.7]  # seed 2 never reaches 70 %: counted, not averaged
     assert (scr70.steps.mean, scr70.steps.std, scr70.steps.n, scr70.never) == (4000, 0, 2, 1)
     assert rows["SCR", UNSEEN, 0.8].never == 2
-    assert rows["SCR", TRAIN, 0.5].reduction == 0
+    assert math.isnan(rows["SCR", TRAIN, 0.5].reduction)  # the baseline itself
     assert rows["MCB-K2", TRAIN, 0.5].steps.mean == pytest.approx(5000 / 3)
     assert rows["MCB-K2", TRAIN, 0.5].reduction == pytest.approx(0.5)
     assert rows["MCB-K2", TRAIN, 0.7].reduction == pytest.approx(1 / 3)
@@ -437,6 +437,7 @@ def test_cli_baseline_sets_what_the_tables_compare_with_but_not_the_claims(sweep
     row = next(r for r in paired if (r["method"], r["measure"]) == ("SCR", "final SR"))
     assert (row["pairs"], float(row["paired"])) == ("3", pytest.approx(-16.6667, abs=1e-3))
     assert "against MCB-K2 over the seeds" in (other / "paired.md").read_text()
+    assert "| Reduction vs MCB-K2 (%) [95 % CI] |" in (other / "steps_intervals.md").read_text()
     assert (other / "claims.csv").read_text() == (default / "claims.csv").read_text()
 
 
@@ -444,3 +445,12 @@ def test_cli_refuses_a_baseline_without_runs(sweep, tmp_path):
     with pytest.raises(report.ReportError, match=r"baseline 'MCB-K7' has no runs; methods: .*SCR"):
         load_cli().main([str(sweep), "--out", str(tmp_path / "out"), "--baseline", "MCB-K7"])
     assert not (tmp_path / "out").exists()
+
+
+def test_a_sweep_without_scr_is_reported_with_nothing_to_compare(tmp_path):
+    write_run(tmp_path / "sweep/a", "mcb_k2", 0, 2, None, (0.1, 0.3, 0.5, 0.7, 0.9))
+    write_run(tmp_path / "sweep/b", "mcb_k2", 1, 2, None, (0.2, 0.4, 0.6, 0.8, 0.9))
+    path = report.report_sweep(tmp_path / "sweep", tmp_path / "out")
+    assert "This condition has no SCR run, so its tables compare nothing." in path.read_text()
+    finals = [r for r in read_csv(tmp_path / "out/sr_intervals.csv") if r["measure"] == "final SR"]
+    assert finals and all(r["difference_pp"] == "nan" for r in finals)

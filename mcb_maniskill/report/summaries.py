@@ -63,7 +63,8 @@ class ThresholdSteps:
     threshold: float
     steps: Stat
     never: int
-    reduction: float  # (base - method) / base on the mean steps; NaN without a baseline value
+    reduction: float  # (base - method) / base on the mean steps; NaN for the baseline itself
+    # and without a baseline value
 
 
 @dataclass(frozen=True)
@@ -138,7 +139,7 @@ def steps_to_threshold(
             found[method, env_id, threshold] = (Stat.of(reached), len(steps) - len(reached))
     rows = []
     for (method, env_id, threshold), (stat, never) in found.items():
-        base = found.get((baseline, env_id, threshold))
+        base = found.get((baseline, env_id, threshold)) if method != baseline else None
         base_mean = base[0].mean if base else math.nan
         reduction = (base_mean - stat.mean) / base_mean if base_mean > 0 else math.nan
         rows.append(ThresholdSteps(method, env_id, threshold, stat, never, reduction))

@@ -80,10 +80,11 @@ def _figures(runs: Sequence[Run]) -> list[Plot]:
 def _intro(condition: Condition, source: Path | None, baseline: str) -> str:
     runs = f"{len(condition.runs)} runs" + (f" from `{source}`" if source is not None else "")
     setting = ", ".join(f"`{k}={condition.setting.get(k)}`" for k in NAMED_FIELDS)
-    text = (
-        f"# MCB sweep report\n\n{runs}; condition `{condition.name}` ({setting}). "
-        f"Every comparison is against {baseline}.\n"
-    )
+    if any(r.method == baseline for r in condition.runs):
+        versus = f"Every comparison is against {baseline}."
+    else:
+        versus = f"This condition has no {baseline} run, so its tables compare nothing."
+    text = f"# MCB sweep report\n\n{runs}; condition `{condition.name}` ({setting}). {versus}\n"
     if condition.shared:
         paths = ", ".join(f"`{r.path}`" for r in condition.shared)
         own = ", ".join(
@@ -164,9 +165,14 @@ def write_index(conditions: Sequence[Condition], reports: Sequence[Path], out_di
 
 
 def _check_baseline(conditions: Sequence[Condition], baseline: str) -> None:
+    """Refuse a chosen baseline that no condition has runs of (a sweep without SCR, the
+    default, still gets its reports)."""
     methods = sorted({r.method for c in conditions for r in c.runs})
-    if baseline not in methods:
+    if baseline != BASELINE and baseline not in methods:
         raise ReportError(f"baseline {baseline!r} has no runs; methods: {', '.join(methods)}")
+    for condition in conditions:
+        if baseline in methods and all(r.method != baseline for r in condition.runs):
+            logger.warning("%s has no %s run: its tables compare nothing", condition.name, baseline)
 
 
 def report_sweep(
@@ -180,7 +186,8 @@ def report_sweep(
 
     ``page``: a Markdown page whose generated blocks are refreshed too (:mod:`.page`).
     ``baseline``: the method label (e.g. ``MCB-K2``) that the condition reports compare every
-    method with; a condition without it has no comparisons. The claims and the page's blocks
+    method with; one that no run has is refused, and a condition without it has no
+    comparisons. The claims and the page's blocks
     test the paper's claims, so they always compare with SCR."""
     conditions = load_conditions(sweep_dir)
     _check_baseline(conditions, baseline)
