@@ -63,8 +63,7 @@ class ThresholdSteps:
     threshold: float
     steps: Stat
     never: int
-    reduction: float  # (base - method) / base on the mean steps; NaN for the baseline itself
-    # and without a baseline value
+    reduction: float  # (base - method) / base on mean steps; NaN for the baseline, or without one
 
 
 @dataclass(frozen=True)

@@ -84,6 +84,7 @@ def _intro(condition: Condition, source: Path | None, baseline: str) -> str:
         versus = f"Every comparison is against {baseline}."
     else:
         versus = f"This condition has no {baseline} run, so its tables compare nothing."
+        logger.warning("%s has no %s run: its tables compare nothing", condition.name, baseline)
     text = f"# MCB sweep report\n\n{runs}; condition `{condition.name}` ({setting}). {versus}\n"
     if condition.shared:
         paths = ", ".join(f"`{r.path}`" for r in condition.shared)
@@ -170,9 +171,6 @@ def _check_baseline(conditions: Sequence[Condition], baseline: str) -> None:
     methods = sorted({r.method for c in conditions for r in c.runs})
     if baseline != BASELINE and baseline not in methods:
         raise ReportError(f"baseline {baseline!r} has no runs; methods: {', '.join(methods)}")
-    for condition in conditions:
-        if baseline in methods and all(r.method != baseline for r in condition.runs):
-            logger.warning("%s has no %s run: its tables compare nothing", condition.name, baseline)
 
 
 def report_sweep(
@@ -187,8 +185,8 @@ def report_sweep(
     ``page``: a Markdown page whose generated blocks are refreshed too (:mod:`.page`).
     ``baseline``: the method label (e.g. ``MCB-K2``) that the condition reports compare every
     method with; one that no run has is refused, and a condition without it has no
-    comparisons. The claims and the page's blocks
-    test the paper's claims, so they always compare with SCR."""
+    comparisons. The claims and the page's blocks test the paper's claims, so they always
+    compare with SCR."""
     conditions = load_conditions(sweep_dir)
     _check_baseline(conditions, baseline)
     out = out_dir if out_dir is not None else sweep_dir / "report"
