@@ -26,9 +26,10 @@ def atomic_write(path: Path, write: Callable[[Path], object]) -> None:
     os.replace(tmp, path)
 
 
-def make_agent(obs_dim: int, num_beams: int, cfg: TrainConfig, device: torch.device) -> SAC:
-    """The SAC agent of a run: 2-D actions, the first ``num_beams`` inputs are LiDAR ranges."""
-    return SAC(obs_dim, 2, num_beams, cfg.lidar_range, cfg.sac, device)
+def make_agent(obs_dim: int, cfg: TrainConfig, device: torch.device) -> SAC:
+    """The SAC agent of a run: 2-D actions, the first ``cfg.num_beams`` inputs are LiDAR
+    ranges."""
+    return SAC(obs_dim, 2, cfg.num_beams, cfg.lidar_range, cfg.sac, device)
 
 
 def stored_config(state: dict) -> TrainConfig:
@@ -64,7 +65,7 @@ def policy_from_state(
     """:func:`load_policy` of the contents ``state`` already read from the file ``path``."""
     try:
         cfg = stored_config(state)
-        agent = make_agent(state["obs_dim"], cfg.num_beams, cfg, torch.device(device))
+        agent = make_agent(state["obs_dim"], cfg, torch.device(device))
         agent.load_state_dict(state["agent"])
     except (KeyError, TypeError, RuntimeError, ValueError) as err:  # a file of other contents
         raise UserError(f"{path} is not a valid mcb-maniskill checkpoint: {err}") from err

@@ -10,7 +10,7 @@ import torch
 from omegaconf import DictConfig, OmegaConf
 
 from .errors import UserError
-from .sac import SACConfig
+from .sac import ReciprocalLidar, SACConfig
 from .vec_env import GPU_SIM_BACKENDS
 
 METHODS: dict[str, tuple[int, float | None]] = {
@@ -34,6 +34,10 @@ is evaluated on env ids of the same pair (by default both)."""
 ENV_IDS = tuple(env_id for pair in ENV_PAIRS.values() for env_id in pair)
 CONTACT_MODELS = ("slide", "stall")
 """The tasks' ``contact_model`` values (``tasks.MCBNavEnv.CONTACT_MODELS``)."""
+MAX_SEED = 2**32 - 1
+"""The largest seed that an env reset takes (ManiSkill seeds numpy's ``RandomState``)."""
+RESET_SEED_STRIDE = 1_000_003
+"""A training run seeds its env resets with ``seed * RESET_SEED_STRIDE + step``."""
 
 
 def env_pair(env_id: str) -> str:
@@ -189,6 +193,13 @@ def resolve(cfg: TrainConfig) -> TrainConfig:
             raise UserError(f"sac.{name} must be >= 1, got {getattr(cfg.sac, name)}")
     if cfg.learning_starts < 0 or cfg.updates_per_epoch < 0:
         raise UserError("learning_starts and updates_per_epoch must be >= 0")
+    if cfg.buffer_size < cfg.num_envs:
+        raise UserError(
+            f"buffer_size ({cfg.buffer_size}) must hold one step of every env "
+            f"(num_envs={cfg.num_envs})"
+        )
+    check_seeds_and_sensor(cfg)
+    check_sac(cfg.sac)
     if not cfg.eval_env_ids:
         raise UserError("eval_env_ids must name at least one env id")
     if cfg.total_steps % cfg.eval_every:
@@ -213,6 +224,38 @@ def resolve(cfg: TrainConfig) -> TrainConfig:
     if cfg.sim_backend in GPU_SIM_BACKENDS and not torch.cuda.is_available():
         raise UserError(f"sim_backend={cfg.sim_backend} needs CUDA, which is not available here")
     return cfg
+
+
+def check_seed(name: str, seed: int, largest: int) -> None:
+    """Reject a seed outside ``[0, largest]``."""
+    if not 0 <= seed <= largest:
+        raise UserError(f"{name} must be in [0, {largest}], got {seed}")
+
+
+def check_seeds_and_sensor(cfg: TrainConfig) -> None:
+    """Reject seeds whose env resets would leave the range an env reset takes, a negative
+    layout seed, and a LiDAR without beams or range."""
+    check_seed("seed", cfg.seed, (MAX_SEED - cfg.total_steps) // RESET_SEED_STRIDE)
+    check_seed("eval_seed", cfg.eval_seed, MAX_SEED + 1 - cfg.eval_episodes)
+    if cfg.layout_seed < 0:
+        raise UserError(f"layout_seed must be >= 0, got {cfg.layout_seed}")
+    if cfg.num_beams < 1:
+        raise UserError(f"num_beams must be >= 1, got {cfg.num_beams}")
+    if not (cfg.lidar_range > 0 and math.isfinite(cfg.lidar_range)):
+        raise UserError(f"lidar_range must be a finite distance > 0, got {cfg.lidar_range}")
+
+
+def check_sac(sac: SACConfig) -> None:
+    """Reject SAC settings that would fail inside the networks or the optimisers."""
+    for name in ("actor_lr", "critic_lr", "alpha_lr", "init_alpha"):
+        value = getattr(sac, name)
+        if not (value > 0 and math.isfinite(value)):
+            raise UserError(f"sac.{name} must be finite and > 0, got {value}")
+    if not 0 <= sac.tau <= 1 or not 0 <= sac.gamma <= 1:
+        raise UserError(f"sac.tau and sac.gamma must be in [0, 1], got {sac.tau}, {sac.gamma}")
+    eps = ReciprocalLidar.BETA_EPS
+    if not sac.init_beta < -eps:
+        raise UserError(f"sac.init_beta must be < {-eps}, got {sac.init_beta}")
 
 
 def check_robot(robot: str) -> None:
@@ -247,7 +290,7 @@ class EvalConfig:
     episodes: int = 50
     seed: int | None = None  # null: the first task seed of the run's own evaluations
     layout_seed: int | None = None  # null: the checkpoint's training layout seed
-    eval_layouts: int | None = None  # null: the run's own eval_layouts
+    eval_layouts: int | None = None  # null: the run's own, at most episodes
     record: int = 0
     device: str = "cpu"
 
@@ -259,6 +302,10 @@ def check_eval(cfg: EvalConfig) -> EvalConfig:
         env_pair(cfg.env_id)  # a known env id
     if cfg.episodes < 1:
         raise UserError(f"episodes must be >= 1, got {cfg.episodes}")
+    if cfg.seed is not None:
+        check_seed("seed", cfg.seed, MAX_SEED + 1 - cfg.episodes)
+    if cfg.layout_seed is not None and cfg.layout_seed < 0:
+        raise UserError(f"layout_seed must be >= 0, got {cfg.layout_seed}")
     if not 0 <= cfg.record <= cfg.episodes:
         raise UserError(f"record must be in [0, episodes={cfg.episodes}], got {cfg.record}")
     if cfg.eval_layouts is not None and not 1 <= cfg.eval_layouts <= cfg.episodes:

@@ -16,6 +16,7 @@ import logging
 from collections.abc import Callable
 from dataclasses import asdict, dataclass
 from pathlib import Path
+from typing import Any
 
 import torch
 
@@ -24,7 +25,7 @@ from tasks import MAX_EPISODE_STEPS
 from .checkpoint import atomic_write, load_policy
 from .config import EvalConfig, check_eval, eval_env_id
 from .episode_recording import SubEnvRecorder
-from .errors import UserError
+from .errors import writable_dir
 from .vec_env import make_single_env
 
 log = logging.getLogger(__name__)
@@ -121,22 +122,11 @@ class Evaluator:
                 env.close()
 
 
-def writable_dir(path: Path) -> Path:
-    """Create ``path`` if needed and make sure files can be written there."""
-    try:
-        path.mkdir(parents=True, exist_ok=True)
-        probe = path / ".write_test"
-        probe.write_text("")
-        probe.unlink()
-    except OSError as err:
-        raise UserError(f"output directory {path} is not writable: {err}") from err
-    return path
-
-
-def evaluate_checkpoint(cfg: EvalConfig, out_dir: Path) -> dict[str, float]:
+def evaluate_checkpoint(cfg: EvalConfig, out_dir: Path) -> dict[str, Any]:
     """Evaluate ``cfg.checkpoint`` with the strict protocol on ``cfg.env_id`` (by default
     the run's training env id); writes ``metrics.json`` (and recordings under
-    ``recordings/``) into ``out_dir`` and returns the metrics."""
+    ``recordings/``) into ``out_dir`` and returns its contents: the checkpoint, env id,
+    episodes, task seed and layouts, and the metrics (sr, av, ael, ans)."""
     cfg = check_eval(cfg)
     out_dir = writable_dir(Path(out_dir))
     device = torch.device(cfg.device)

@@ -4,8 +4,10 @@ from __future__ import annotations
 
 from hydra.core.config_store import ConfigStore
 from omegaconf import DictConfig, OmegaConf
+from omegaconf.errors import MissingMandatoryValue
 
 from .config import EvalConfig, ExportConfig, TrainConfig
+from .errors import UserError
 
 CONFIG_MODULE = "mcb_maniskill.conf"
 
@@ -22,5 +24,9 @@ def register_schema() -> None:
 
 
 def to_object(cfg: DictConfig) -> TrainConfig | EvalConfig | ExportConfig:
-    """The typed dataclass of a composed Hydra config."""
-    return OmegaConf.to_object(cfg)
+    """The typed dataclass of a composed Hydra config; a required field left unset (``???``)
+    is a :class:`UserError` that names it."""
+    try:
+        return OmegaConf.to_object(cfg)
+    except MissingMandatoryValue as err:
+        raise UserError(f"{err.full_key} is required: pass {err.full_key}=...") from None

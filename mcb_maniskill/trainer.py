@@ -27,7 +27,13 @@ from torch.utils.tensorboard import SummaryWriter
 from tqdm import tqdm
 
 from .checkpoint import CHECKPOINT, atomic_write, make_agent, read_checkpoint, stored_config
-from .config import LENGTH_AND_LOGGING_FIELDS, TrainConfig, flat_fields, resolve
+from .config import (
+    LENGTH_AND_LOGGING_FIELDS,
+    RESET_SEED_STRIDE,
+    TrainConfig,
+    flat_fields,
+    resolve,
+)
 from .episode_recording import SubEnvRecorder
 from .errors import UserError
 from .evaluation import Evaluator
@@ -71,7 +77,7 @@ def train(cfg: TrainConfig, run_dir: Path) -> list[dict[str, Any]]:
         )
         cleanup.callback(envs.close)
         n = envs.num_envs
-        agent = make_agent(envs.obs_dim, cfg.num_beams, cfg, device)
+        agent = make_agent(envs.obs_dim, cfg, device)
         buffer = ReplayBuffer(cfg.buffer_size, envs.obs_dim, 2, device)
         builder = TransitionBuilder(n, device, cfg.pf_tau_deg)
         rng = torch.Generator(device=device)
@@ -97,7 +103,7 @@ def train(cfg: TrainConfig, run_dir: Path) -> list[dict[str, Any]]:
         episode_return = torch.zeros(n, device=device)
         episode_collisions = torch.zeros(n, device=device)
         finished = torch.zeros(3, device=device)  # episodes, return sum, collision sum
-        obs = envs.reset(seed=cfg.seed * 1_000_003 + step).to(device)
+        obs = envs.reset(seed=cfg.seed * RESET_SEED_STRIDE + step).to(device)
         recorder = _TrainingRecorder(envs, run_dir, cfg.record_train_episodes, step)
         bar = tqdm(total=cfg.total_steps, initial=step, unit="step", disable=None, desc=cfg.method)
         cleanup.callback(bar.close)
@@ -141,9 +147,16 @@ def train(cfg: TrainConfig, run_dir: Path) -> list[dict[str, Any]]:
                 _write_outputs(
                     cfg, run_dir, step, envs.obs_dim, n, agent, buffer, builder, rng, eval_rows
                 )
-                obs = envs.reset(seed=cfg.seed * 1_000_003 + step).to(device)
+                obs = envs.reset(seed=cfg.seed * RESET_SEED_STRIDE + step).to(device)
                 recorder = _TrainingRecorder(envs, run_dir, cfg.record_train_episodes, step)
     return eval_rows
+
+
+RESUME_KEYS = frozenset(
+    "step obs_dim config agent buffer builder rng torch_rng cuda_rng eval_rows".split()
+)
+"""The entries of a resumable ``checkpoint.pt`` (a policy snapshot in ``checkpoints/`` has
+only the first four)."""
 
 
 def _resume_state(cfg: TrainConfig, ckpt_path: Path) -> dict[str, Any] | None:
@@ -159,6 +172,12 @@ def _resume_state(cfg: TrainConfig, ckpt_path: Path) -> dict[str, Any] | None:
     if not ckpt_path.is_file():
         raise FileNotFoundError(f"resume=true but no checkpoint at {ckpt_path}")
     state = read_checkpoint(ckpt_path)
+    missing = sorted(RESUME_KEYS - set(state)) if isinstance(state, dict) else ["everything"]
+    if missing:
+        raise UserError(
+            f"{ckpt_path} is no resumable training state (a policy snapshot or another file; "
+            f"it lacks {', '.join(missing)})"
+        )
     if cfg.total_steps < state["step"]:
         raise UserError(
             f"total_steps={cfg.total_steps} is below the step of checkpoint {ckpt_path} "

@@ -227,8 +227,6 @@ class IrSim:
         with contextlib.redirect_stdout(io.StringIO()):  # its import reports GUI backends
             import irsim
 
-        from agents import TurtleBot2
-
         self.free = free
         self.rng = np.random.default_rng(0)
         h = layout.half_size + layout.wall_thickness
@@ -422,7 +420,7 @@ def bench_cpu(args) -> None:
         "physics floor": floor_side(env, actions),
         "make_vec_env (trainer path)": vec_side(vec, actions),
     }
-    layout, free = u.layouts[0], None
+    layout = u.layouts[0]
     irsim_error = None
     if not args.skip_irsim:
         try:

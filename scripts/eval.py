@@ -13,15 +13,15 @@ from omegaconf import DictConfig
 
 from mcb_maniskill.cli import user_errors
 from mcb_maniskill.evaluation import evaluate_checkpoint
-from mcb_maniskill.hydra_app import register_schema, to_object
+from mcb_maniskill.hydra_app import CONFIG_MODULE, register_schema, to_object
 
 register_schema()
 
 
-@hydra.main(version_base="1.3", config_path="pkg://mcb_maniskill.conf", config_name="eval")
+@hydra.main(version_base="1.3", config_path=f"pkg://{CONFIG_MODULE}", config_name="eval")
 def main(cfg: DictConfig) -> None:
-    eval_cfg = to_object(cfg)
     with user_errors():
+        eval_cfg = to_object(cfg)
         result = evaluate_checkpoint(eval_cfg, Path(HydraConfig.get().runtime.output_dir))
     print({k: result[k] for k in ("env_id", "episodes", "sr", "av", "ael", "ans")})
 

@@ -14,15 +14,15 @@ from omegaconf import DictConfig
 
 from mcb_maniskill.cli import user_errors
 from mcb_maniskill.export import export_checkpoint
-from mcb_maniskill.hydra_app import register_schema, to_object
+from mcb_maniskill.hydra_app import CONFIG_MODULE, register_schema, to_object
 
 register_schema()
 
 
-@hydra.main(version_base="1.3", config_path="pkg://mcb_maniskill.conf", config_name="export")
+@hydra.main(version_base="1.3", config_path=f"pkg://{CONFIG_MODULE}", config_name="export")
 def main(cfg: DictConfig) -> None:
-    export_cfg = to_object(cfg)
     with user_errors():
+        export_cfg = to_object(cfg)
         export_checkpoint(export_cfg)  # logs the paths it wrote
 
 

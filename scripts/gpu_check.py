@@ -11,8 +11,8 @@ Asserts and prints, on ``physx_cuda`` with 64 envs of ``MCBNav-v0``:
 5. the drive response: action [1, 0] gives about 0.5 m/s, [-1, 1] about 0 m/s and 1.57 rad/s;
 6. over 150 random steps with K = 2 (partial resets of done envs): collisions occur and at
    least 90 % of them are flagged by the contact force; no collision on the first step after
-   a reset; ``collision_count`` is 0 in the reset info; ``final_obs`` differs from ``obs``
-   for done envs (through the trainer's ``make_vec_env``);
+   a reset; ``collision_count`` is 0 in the reset info; then over 60 random steps through
+   the trainer's ``make_vec_env``: ``final_obs`` differs from ``obs`` for done envs;
 7. over 100 random steps with ``contact_model="stall"`` and K = 2: collisions occur; on each
    collision step the base's pose (``info["pose"]`` and the simulator's) is its pre-step
    pose within 1e-4 m and 1e-4 rad, the measured velocity in the observation is 0 (within

@@ -11,16 +11,16 @@ from hydra.core.hydra_config import HydraConfig
 from omegaconf import DictConfig
 
 from mcb_maniskill.cli import user_errors
-from mcb_maniskill.hydra_app import register_schema, to_object
+from mcb_maniskill.hydra_app import CONFIG_MODULE, register_schema, to_object
 from mcb_maniskill.trainer import train
 
 register_schema()
 
 
-@hydra.main(version_base="1.3", config_path="pkg://mcb_maniskill.conf", config_name="train")
+@hydra.main(version_base="1.3", config_path=f"pkg://{CONFIG_MODULE}", config_name="train")
 def main(cfg: DictConfig) -> None:
-    train_cfg = to_object(cfg)
     with user_errors():
+        train_cfg = to_object(cfg)
         train(train_cfg, Path(HydraConfig.get().runtime.output_dir))
 
 

@@ -76,17 +76,24 @@ def test_train_errors_become_one_line(tmp_path, capsys, overrides, message):
     assert line.startswith("error: ") and message in line
 
 
-def test_export_errors_become_one_line(tmp_path, monkeypatch, capsys):
-    """scripts/export.py run in-process (Hydra and all) on a missing checkpoint."""
+@pytest.mark.parametrize(
+    "args, message",
+    [
+        (["checkpoint={tmp}/missing.pt", "out={tmp}/p.onnx"], "error: checkpoint not found"),
+        (["checkpoint={tmp}/missing.pt"], "error: out is required: pass out=..."),
+    ],
+)
+def test_export_errors_become_one_line(tmp_path, monkeypatch, capsys, args, message):
+    """scripts/export.py run in-process (Hydra and all) on a missing checkpoint, and without
+    a required value."""
     export_main = runpy.run_path(str(SCRIPTS / "export.py"))["main"]
     monkeypatch.setenv("HYDRA_FULL_ERROR", "0")
-    argv = ["export.py", f"checkpoint={tmp_path / 'missing.pt'}", f"out={tmp_path / 'p.onnx'}"]
-    monkeypatch.setattr(sys, "argv", argv)
+    monkeypatch.setattr(sys, "argv", ["export.py", *(a.format(tmp=tmp_path) for a in args)])
     with pytest.raises(SystemExit) as exit_info:
         export_main()
     assert exit_info.value.code == 2
     (line,) = capsys.readouterr().err.splitlines()
-    assert line.startswith("error: checkpoint not found")
+    assert line.startswith(message)
 
 
 def test_other_value_errors_keep_their_traceback():

@@ -65,6 +65,10 @@ def test_eval_rejects_bad_input_before_running(tmp_path):
         evaluate_checkpoint(EvalConfig(checkpoint="x.pt", episodes=0, record=1), tmp_path)
     with pytest.raises(ValueError, match="unknown env id"):
         evaluate_checkpoint(EvalConfig(checkpoint="x.pt", env_id="Nope-v0"), tmp_path)
+    with pytest.raises(UserError, match=r"seed must be in \[0, 4294967246\], got -1"):
+        evaluate_checkpoint(EvalConfig(checkpoint="x.pt", seed=-1), tmp_path)
+    with pytest.raises(UserError, match="layout_seed must be >= 0"):
+        evaluate_checkpoint(EvalConfig(checkpoint="x.pt", layout_seed=-1), tmp_path)
     locked = tmp_path / "locked"
     locked.mkdir()
     locked.chmod(0o500)

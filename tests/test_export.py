@@ -36,7 +36,7 @@ def env(nav):
 @pytest.fixture(scope="module")
 def agent():
     torch.manual_seed(0)
-    sac = make_agent(OBS_DIM, CFG.num_beams, CFG, torch.device("cpu"))
+    sac = make_agent(OBS_DIM, CFG, torch.device("cpu"))
     with torch.no_grad():
         sac.actor.lidar.raw.fill_(0.3)  # not the initial beta: the transform is exported
     return sac

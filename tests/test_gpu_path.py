@@ -16,7 +16,7 @@ from scipy import ndimage
 from mcb_maniskill.checkpoint import load_policy, make_agent
 from mcb_maniskill.config import TrainConfig, resolve
 from mcb_maniskill.evaluation import Evaluator
-from mcb_maniskill.trainer import _resume_state
+from mcb_maniskill.trainer import RESUME_KEYS, _resume_state
 from tasks import MCBNavEnv
 from tasks.geometry import has_distant_partner, point_clearance, points_in_convex
 from tasks.scenes import FAMILIES
@@ -28,7 +28,7 @@ CUDA_GENERATOR_STATE = torch.zeros(16, dtype=torch.uint8)  # the size of a CUDA 
 def write_checkpoint(path: Path, cfg: TrainConfig, generator_state: torch.Tensor) -> torch.Tensor:
     """A policy checkpoint of a fresh agent with ``generator_state``; its actions on a batch."""
     torch.manual_seed(0)
-    agent = make_agent(cfg.num_beams + 4, cfg.num_beams, cfg, torch.device("cpu"))
+    agent = make_agent(cfg.num_beams + 4, cfg, torch.device("cpu"))
     state = agent.state_dict()
     state["generator"] = generator_state
     config = OmegaConf.to_container(OmegaConf.structured(cfg))
@@ -49,7 +49,8 @@ def test_a_resumed_run_refuses_a_device_change(tmp_path):
     cfg = resolve(TrainConfig(total_steps=5000, resume=True))
     stored = OmegaConf.to_container(OmegaConf.structured(cfg))
     stored["device"] = "cuda"
-    torch.save({"step": 2500, "config": stored}, tmp_path / "checkpoint.pt")
+    state = {key: None for key in RESUME_KEYS} | {"step": 2500, "config": stored}
+    torch.save(state, tmp_path / "checkpoint.pt")
     with pytest.raises(ValueError, match="device: 'cuda' -> 'cpu'"):
         _resume_state(cfg, tmp_path / "checkpoint.pt")
 

@@ -14,6 +14,7 @@ import numpy as np
 import pytest
 
 from mcb_maniskill import report
+from mcb_maniskill.errors import UserError
 from mcb_maniskill.report.runs import Curve
 
 ROOT = Path(__file__).resolve().parents[1]
@@ -445,6 +446,16 @@ def test_cli_refuses_a_baseline_without_runs(sweep, tmp_path):
     with pytest.raises(report.ReportError, match=r"baseline 'MCB-K7' has no runs; methods: .*SCR"):
         load_cli().main([str(sweep), "--out", str(tmp_path / "out"), "--baseline", "MCB-K7"])
     assert not (tmp_path / "out").exists()
+
+
+def test_cli_checks_the_page_and_the_output_directory_before_any_work(sweep, tmp_path):
+    out = tmp_path / "out"
+    with pytest.raises(report.ReportError, match="page .*missing.md does not exist"):
+        load_cli().main([str(sweep), "--out", str(out), "--page", str(tmp_path / "missing.md")])
+    assert not out.exists()
+    (tmp_path / "file").write_text("")
+    with pytest.raises(UserError, match="output directory .*file/out is not writable"):
+        load_cli().main([str(sweep), "--out", str(tmp_path / "file" / "out")])
 
 
 def test_a_sweep_without_scr_is_reported_with_nothing_to_compare(tmp_path):

@@ -19,7 +19,7 @@ from mcb_maniskill.checkpoint import make_agent
 from mcb_maniskill.config import EvalConfig, TrainConfig, resolve
 from mcb_maniskill.evaluation import evaluate_checkpoint
 from mcb_maniskill.hydra_app import CONFIG_MODULE, register_schema, to_object
-from mcb_maniskill.trainer import train
+from mcb_maniskill.trainer import RESUME_KEYS, train
 from tasks import MCBNavEnv
 from tasks.geometry import has_distant_partner, point_clearance, polygon_edges
 from tasks.scenes import FAMILIES, layout_scale, make_layout, zoom_layout
@@ -35,7 +35,7 @@ FOOTPRINTS = {
 def write_checkpoint(path, cfg: TrainConfig, obs_dim: int = 40) -> None:
     """A policy snapshot of an untrained agent, as the trainer writes it."""
     cfg = resolve(cfg)
-    agent = make_agent(obs_dim, cfg.num_beams, cfg, torch.device("cpu"))
+    agent = make_agent(obs_dim, cfg, torch.device("cpu"))
     config = OmegaConf.to_container(OmegaConf.structured(cfg))
     torch.save({"step": 0, "obs_dim": obs_dim, "config": config, "agent": agent.state_dict()}, path)
 
@@ -61,7 +61,9 @@ def test_robot_is_a_config_key_and_an_unknown_robot_fails_in_one_line():
 
 
 def test_resume_refuses_another_robot(tmp_path):
-    write_checkpoint(tmp_path / "checkpoint.pt", TrainConfig())
+    write_checkpoint(tmp_path / "policy.pt", TrainConfig())
+    state = {key: None for key in RESUME_KEYS} | torch.load(tmp_path / "policy.pt")
+    torch.save(state, tmp_path / "checkpoint.pt")  # a training state's entries, unread here
     with pytest.raises(ValueError, match="robot: 'turtlebot2' -> 'scout_mini'"):
         train(TrainConfig(robot="scout_mini", resume=True), tmp_path)
 

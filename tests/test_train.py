@@ -20,6 +20,8 @@ from mcb_maniskill.checkpoint import CHECKPOINT, load_policy
 from mcb_maniskill.config import (
     CONTACT_MODELS,
     ENV_IDS,
+    MAX_SEED,
+    RESET_SEED_STRIDE,
     EvalConfig,
     TrainConfig,
     check_eval,
@@ -157,11 +159,33 @@ def test_hydra_rejects_unknown_keys_and_bad_types():
         ({"torch_threads": 0}, "torch_threads"),
         ({"contact_model": "bounce"}, "unknown contact_model"),
         ({"env_id": "MCBNavHard-v0", "eval_env_ids": ["MCBNav-v0"]}, "never mixes task pairs"),
+        ({"seed": -1}, r"seed must be in \[0, 4294\], got -1"),
+        ({"eval_seed": 2**32 - 10}, r"eval_seed must be in \[0, 4294967246\]"),
+        ({"layout_seed": -1}, "layout_seed must be >= 0"),
+        ({"num_beams": 0}, "num_beams must be >= 1"),
+        ({"lidar_range": 0.0}, "lidar_range must be a finite distance > 0"),
+        ({"num_envs": 2, "buffer_size": 1}, "buffer_size"),
+        ({"sac": SACConfig(actor_lr=-1e-3)}, "sac.actor_lr must be finite and > 0"),
+        ({"sac": SACConfig(init_alpha=0.0)}, "sac.init_alpha must be finite and > 0"),
+        ({"sac": SACConfig(init_beta=0.0)}, "sac.init_beta must be < -0.001"),
+        ({"sac": SACConfig(tau=2.0)}, "sac.tau and sac.gamma must be in"),
     ],
 )
 def test_bad_config_fails_before_training(override, message):
     with pytest.raises(ValueError, match=message):
         resolve(TrainConfig(**override))
+
+
+def test_the_largest_seed_accepted_keeps_every_env_reset_seed_in_range():
+    """A run reseeds its envs with ``seed * RESET_SEED_STRIDE + step`` for steps up to
+    ``total_steps``; ``resolve`` accepts exactly the seeds for which all of them fit."""
+    for total_steps in (2_500, 50_000, 1_000_000):
+        largest = (MAX_SEED - total_steps) // RESET_SEED_STRIDE
+        resolve(TrainConfig(seed=largest, total_steps=total_steps))
+        assert largest * RESET_SEED_STRIDE + total_steps <= MAX_SEED
+        assert (largest + 1) * RESET_SEED_STRIDE + total_steps > MAX_SEED
+        with pytest.raises(UserError, match="seed must be in"):
+            resolve(TrainConfig(seed=largest + 1, total_steps=total_steps))
 
 
 @pytest.mark.parametrize("env_id", ENV_IDS)
@@ -225,6 +249,13 @@ def test_resume_errors(tmp_path, full_run):
     assert not (tmp_path / "config.yaml").exists()  # nothing written for a refused resume
     with pytest.raises(ValueError, match="can only be extended"):
         train(compose_cfg("resume=true", "total_steps=300"), tmp_path)  # it is at step 600
+    snapshot = max((full_run / "checkpoints").glob("policy_step*.pt"))
+    (tmp_path / CHECKPOINT).write_bytes(snapshot.read_bytes())
+    with pytest.raises(UserError, match="no resumable training state .*lacks buffer, builder"):
+        train(compose_cfg("resume=true"), tmp_path)
+    torch.save(torch.zeros(3), tmp_path / CHECKPOINT)
+    with pytest.raises(UserError, match="no resumable training state .*lacks everything"):
+        train(compose_cfg("resume=true"), tmp_path)
     (tmp_path / CHECKPOINT).write_bytes(b"not a checkpoint")
     with pytest.raises(ValueError, match="not a valid"):
         train(compose_cfg("resume=true"), tmp_path)

@@ -48,6 +48,17 @@ _BLOCK = re.compile(
     r"(<!-- report:([\w-]+) -->\n)((?:(?!<!-- /?report:).)*?)(<!-- /report:\2 -->)", re.DOTALL
 )
 """A block: its opening marker, content without any marker, and its closing marker."""
+BLOCK_NAMES = (
+    "claims",
+    "conditions",
+    "overview",
+    "robots",
+    "mechanism",
+    "ablation",
+    "robustness",
+    "replay-pf3",
+)
+"""The names of the blocks that :func:`page_blocks` generates."""
 
 
 def overview_table(conditions: Sequence[Condition]) -> Table:
@@ -172,7 +183,7 @@ def page_blocks(
 ) -> dict[str, str]:
     """Every block a page may hold, by name, as Markdown (``conditions_md``: the conditions
     table with its links relative to the page)."""
-    return {
+    blocks = {
         "claims": claims_table(claims).to_markdown(),
         "conditions": conditions_md,
         "overview": overview_table(conditions).to_markdown(),
@@ -182,23 +193,34 @@ def page_blocks(
         "robustness": robustness_table(conditions).to_markdown(),
         "replay-pf3": pf3_replay_table(conditions).to_markdown(),
     }
+    assert tuple(blocks) == BLOCK_NAMES
+    return blocks
 
 
-def refresh_page(page: Path, blocks: dict[str, str]) -> list[str]:
-    """Replace each marked block of ``page`` with ``blocks[NAME]``; returns the names
-    replaced. Raises :class:`ReportError` for a missing page or a block name it does not know."""
+def check_page(page: Path) -> str:
+    """The text of ``page``, once its generated blocks are known to be sound. Raises
+    :class:`ReportError` for a missing page, a block name not in :data:`BLOCK_NAMES` or an
+    unmatched marker."""
     if not page.is_file():
         raise ReportError(f"page {page} does not exist")
     text = page.read_text()
     found = list(_BLOCK.finditer(text))
-    unknown = sorted({m.group(2) for m in found} - set(blocks))
+    unknown = sorted({m.group(2) for m in found} - set(BLOCK_NAMES))
     if unknown:
-        raise ReportError(f"{page}: unknown generated blocks {unknown}; known: {sorted(blocks)}")
+        known = sorted(BLOCK_NAMES)
+        raise ReportError(f"{page}: unknown generated blocks {unknown}; known: {known}")
     stray = len(_MARKER.findall(text)) - 2 * len(found)
     if stray:
         raise ReportError(
             f"{page}: {stray} report markers are not a matched <!-- report:NAME --> / "
             "<!-- /report:NAME --> pair; fix them, nothing was written"
         )
+    return text
+
+
+def refresh_page(page: Path, blocks: dict[str, str]) -> list[str]:
+    """Replace each marked block of ``page`` with ``blocks[NAME]`` (checked with
+    :func:`check_page` first); returns the names replaced."""
+    text = check_page(page)
     page.write_text(_BLOCK.sub(lambda m: f"{m.group(1)}{blocks[m.group(2)]}\n{m.group(4)}", text))
-    return [m.group(2) for m in found]
+    return [m.group(2) for m in _BLOCK.finditer(text)]

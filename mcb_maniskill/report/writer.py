@@ -14,10 +14,11 @@ import os
 from collections.abc import Callable, Sequence
 from pathlib import Path
 
+from ..errors import writable_dir
 from .claims import evaluate_claims, write_claims
 from .conditions import CONTACT_FIELD, NAMED_FIELDS, Condition, load_conditions, single_condition
 from .figures import plot_k_ablation, plot_learning_curves, plot_steps_to_threshold
-from .page import page_blocks, refresh_page
+from .page import check_page, page_blocks, refresh_page
 from .runs import BASELINE, ReportError, Run, by_method, env_ids
 from .summaries import final_metrics, replay_summary, sr_range_over_k, steps_to_threshold
 from .tables import (
@@ -140,7 +141,7 @@ def conditions_table(conditions: Sequence[Condition], reports: Sequence[Path], b
     """Markdown table of each condition with its setting, methods (runs) and report, linked
     relative to ``base``."""
     lines = [
-        "| Condition | Task pair | Contact model | Robot | Runs | Methods (runs) | "
+        "| Condition | Training env | Contact model | Robot | Runs | Methods (runs) | "
         "Shared K = 1 runs |",
         "|---|---|---|---|---|---|---|",
     ]
@@ -187,9 +188,11 @@ def report_sweep(
     method with; one that no run has is refused, and a condition without it has no
     comparisons. The claims and the page's blocks test the paper's claims, so they always
     compare with SCR."""
+    if page is not None:
+        check_page(page)  # before any work, as the output directory
     conditions = load_conditions(sweep_dir)
     _check_baseline(conditions, baseline)
-    out = out_dir if out_dir is not None else sweep_dir / "report"
+    out = writable_dir(out_dir if out_dir is not None else sweep_dir / "report")
     single = len(conditions) == 1
     reports = [
         write_condition_report(c, out if single else out / c.name, sweep_dir, baseline)
