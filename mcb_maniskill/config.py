@@ -37,7 +37,8 @@ CONTACT_MODELS = ("slide", "stall")
 MAX_SEED = 2**32 - 1
 """The largest seed that an env reset takes (ManiSkill seeds numpy's ``RandomState``)."""
 RESET_SEED_STRIDE = 1_000_003
-"""A training run seeds its env resets with ``seed * RESET_SEED_STRIDE + step``."""
+"""A training run seeds its env resets with ``seed * RESET_SEED_STRIDE + step`` (CPU
+worker ``i`` of several adds ``i``)."""
 
 
 def env_pair(env_id: str) -> str:
@@ -235,7 +236,8 @@ def check_seed(name: str, seed: int, largest: int) -> None:
 def check_seeds_and_sensor(cfg: TrainConfig) -> None:
     """Reject seeds whose env resets would leave the range an env reset takes, a negative
     layout seed, and a LiDAR without beams or range."""
-    check_seed("seed", cfg.seed, (MAX_SEED - cfg.total_steps) // RESET_SEED_STRIDE)
+    largest_offset = cfg.total_steps + cfg.num_envs - 1
+    check_seed("seed", cfg.seed, (MAX_SEED - largest_offset) // RESET_SEED_STRIDE)
     check_seed("eval_seed", cfg.eval_seed, MAX_SEED + 1 - cfg.eval_episodes)
     if cfg.layout_seed < 0:
         raise UserError(f"layout_seed must be >= 0, got {cfg.layout_seed}")
@@ -251,8 +253,9 @@ def check_sac(sac: SACConfig) -> None:
         value = getattr(sac, name)
         if not (value > 0 and math.isfinite(value)):
             raise UserError(f"sac.{name} must be finite and > 0, got {value}")
-    if not 0 <= sac.tau <= 1 or not 0 <= sac.gamma <= 1:
-        raise UserError(f"sac.tau and sac.gamma must be in [0, 1], got {sac.tau}, {sac.gamma}")
+    for name in ("tau", "gamma"):
+        if not 0 <= getattr(sac, name) <= 1:
+            raise UserError(f"sac.{name} must be in [0, 1], got {getattr(sac, name)}")
     eps = ReciprocalLidar.BETA_EPS
     if not sac.init_beta < -eps:
         raise UserError(f"sac.init_beta must be < {-eps}, got {sac.init_beta}")

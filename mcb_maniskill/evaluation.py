@@ -23,7 +23,7 @@ import torch
 from tasks import MAX_EPISODE_STEPS
 
 from .checkpoint import atomic_write, load_policy
-from .config import EvalConfig, check_eval, eval_env_id
+from .config import MAX_SEED, EvalConfig, check_eval, check_seed, eval_env_id
 from .episode_recording import SubEnvRecorder
 from .errors import writable_dir
 from .vec_env import make_single_env
@@ -136,6 +136,7 @@ def evaluate_checkpoint(cfg: EvalConfig, out_dir: Path) -> dict[str, Any]:
     if cfg.layout_seed is not None:
         env_kwargs["layout_seed"] = cfg.layout_seed
     seed = train_cfg.eval_seed if cfg.seed is None else cfg.seed
+    check_seed("seed", seed, MAX_SEED + 1 - cfg.episodes)  # the run's own: for its episodes
     layouts = cfg.eval_layouts or min(train_cfg.eval_layouts, cfg.episodes)
     evaluator = Evaluator([env_id], cfg.episodes, seed, layouts, **env_kwargs)
     try:

@@ -168,7 +168,8 @@ def test_hydra_rejects_unknown_keys_and_bad_types():
         ({"sac": SACConfig(actor_lr=-1e-3)}, "sac.actor_lr must be finite and > 0"),
         ({"sac": SACConfig(init_alpha=0.0)}, "sac.init_alpha must be finite and > 0"),
         ({"sac": SACConfig(init_beta=0.0)}, "sac.init_beta must be < -0.001"),
-        ({"sac": SACConfig(tau=2.0)}, "sac.tau and sac.gamma must be in"),
+        ({"sac": SACConfig(tau=2.0)}, r"sac.tau must be in \[0, 1\], got 2.0"),
+        ({"sac": SACConfig(gamma=-0.1)}, r"sac.gamma must be in \[0, 1\], got -0.1"),
     ],
 )
 def test_bad_config_fails_before_training(override, message):
@@ -177,15 +178,18 @@ def test_bad_config_fails_before_training(override, message):
 
 
 def test_the_largest_seed_accepted_keeps_every_env_reset_seed_in_range():
-    """A run reseeds its envs with ``seed * RESET_SEED_STRIDE + step`` for steps up to
-    ``total_steps``; ``resolve`` accepts exactly the seeds for which all of them fit."""
-    for total_steps in (2_500, 50_000, 1_000_000):
-        largest = (MAX_SEED - total_steps) // RESET_SEED_STRIDE
-        resolve(TrainConfig(seed=largest, total_steps=total_steps))
-        assert largest * RESET_SEED_STRIDE + total_steps <= MAX_SEED
-        assert (largest + 1) * RESET_SEED_STRIDE + total_steps > MAX_SEED
+    """A run reseeds its envs with ``seed * RESET_SEED_STRIDE + step`` (plus ``i`` for CPU
+    worker ``i``) for steps up to ``total_steps``; ``resolve`` accepts exactly the seeds for
+    which all of them fit."""
+    for total_steps, num_envs in ((2_500, 1), (50_000, 1), (1_000_000, 16)):
+        top = total_steps + num_envs - 1
+        largest = (MAX_SEED - top) // RESET_SEED_STRIDE
+        cfg = dict(total_steps=total_steps, eval_every=2_500 * num_envs, num_envs=num_envs)
+        resolve(TrainConfig(seed=largest, **cfg))
+        assert largest * RESET_SEED_STRIDE + top <= MAX_SEED
+        assert (largest + 1) * RESET_SEED_STRIDE + top > MAX_SEED
         with pytest.raises(UserError, match="seed must be in"):
-            resolve(TrainConfig(seed=largest + 1, total_steps=total_steps))
+            resolve(TrainConfig(seed=largest + 1, **cfg))
 
 
 @pytest.mark.parametrize("env_id", ENV_IDS)
