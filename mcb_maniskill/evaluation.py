@@ -135,8 +135,10 @@ def evaluate_checkpoint(cfg: EvalConfig, out_dir: Path) -> dict[str, Any]:
     env_kwargs = train_cfg.env_kwargs()
     if cfg.layout_seed is not None:
         env_kwargs["layout_seed"] = cfg.layout_seed
-    seed = train_cfg.eval_seed if cfg.seed is None else cfg.seed
-    check_seed("seed", seed, MAX_SEED + 1 - cfg.episodes)  # the run's own: for its episodes
+    seed = cfg.seed
+    if seed is None:  # the run's own, checked for its episodes; an explicit one by check_eval
+        seed = train_cfg.eval_seed
+        check_seed("seed", seed, MAX_SEED + 1 - cfg.episodes)
     layouts = cfg.eval_layouts or min(train_cfg.eval_layouts, cfg.episodes)
     evaluator = Evaluator([env_id], cfg.episodes, seed, layouts, **env_kwargs)
     try:
