@@ -27,6 +27,7 @@ CASES = {
     "unknown_method": ("train.py", ["method=nope"], "unknown method 'nope'"),
     "missing_checkpoint": ("eval.py", ["checkpoint={tmp}/missing.pt"], "checkpoint not found"),
     "missing_report_dir": ("report.py", ["{tmp}/no_sweep"], "does not exist"),
+    "not_a_run_summary": ("relabel_runs.py", ["{tmp}", "--out", "{tmp}/o"], "not a run summary"),
 }
 
 
@@ -38,7 +39,7 @@ def results(tmp_path_factory) -> dict[str, subprocess.CompletedProcess]:
     jobs = {}
     for name, (script, args, _) in [*CASES.items(), ("full_error", CASES["unknown_method"])]:
         cmd = [sys.executable, str(SCRIPTS / script), *(a.format(tmp=tmp) for a in args)]
-        if script != "report.py":
+        if script in ("train.py", "eval.py"):  # the Hydra scripts
             cmd.append(f"hydra.run.dir={tmp / name}")
         env = dict(os.environ, HYDRA_FULL_ERROR="1" if name == "full_error" else "0")
         jobs[name] = subprocess.Popen(

@@ -12,6 +12,8 @@ Modules, in the order data flows through them:
 - :mod:`.claims`: the paper's claims, their verdicts and the decision rule;
 - :mod:`.writer`: the report of each condition, ``claims.md`` / ``.csv`` and ``index.md``;
 - :mod:`.page`: tables over every condition, refreshed in place in a results page.
+- :mod:`.relabel`: copies of run summaries with config fields changed, for comparisons across
+  conditions or seed batches.
 """
 
 from .claims import ClaimRow, evaluate_claims, verdict, write_claims

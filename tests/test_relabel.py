@@ -1,0 +1,96 @@
+"""Tests for mcb_maniskill.report.relabel and scripts/relabel_runs.py on hand-written runs."""
+
+from __future__ import annotations
+
+import runpy
+
+import pytest
+import yaml
+from test_report import ROOT, write_run
+
+from mcb_maniskill.errors import UserError
+from mcb_maniskill.report import load_conditions
+from mcb_maniskill.report.relabel import parse_overrides, parse_seeds, relabel_runs
+
+SR = (0.2, 0.4, 0.6, 0.8, 0.9)
+
+
+@pytest.fixture
+def runs(tmp_path):
+    """SCR seeds 0-2 and MCB-K2 seeds 0-2 under each contact model."""
+    src = tmp_path / "runs"
+    for seed in range(3):
+        write_run(src / f"scr_s{seed}", "scr", seed, 1, None, SR, contact_model="slide")
+        for model in ("slide", "stall"):
+            run = src / f"{model}_k2_s{seed}"
+            write_run(run, "mcb_k2", seed, 2, None, SR, contact_model=model)
+    return src
+
+
+def test_pooled_copies_join_one_condition_and_keep_the_originals(runs, tmp_path):
+    out = tmp_path / "pool"
+    relabel_runs(sorted(runs.glob("s*_k2_s*")), out / "a")  # stall then slide: two conditions
+    assert len(load_conditions(out)) == 2
+    pool = tmp_path / "pool2"
+    relabel_runs(sorted(runs.glob("stall_k2_s*")), pool)
+    new = relabel_runs(
+        sorted(runs.glob("slide_k2_s*")), pool, {"contact_model": "stall"}, seed_offset=1000
+    )
+    (condition,) = load_conditions(pool)
+    assert condition.setting["contact_model"] == "stall"
+    assert sorted(r.seed for r in condition.runs) == [0, 1, 2, 1000, 1001, 1002]
+    config = yaml.safe_load((new[0] / "config.yaml").read_text())
+    assert (config["contact_model"], config["seed"]) == ("stall", 1000)
+    assert (new[0] / "eval.csv").read_text() == (runs / "slide_k2_s0" / "eval.csv").read_text()
+    assert (new[0] / "replay_stats.json").is_file()
+    assert "contact_model: slide" in (runs / "slide_k2_s0" / "config.yaml").read_text()
+
+
+def test_a_method_relabelled_as_the_baseline(runs, tmp_path):
+    out = tmp_path / "contact"
+    relabel_runs(sorted(runs.glob("stall_k2_s*")), out)
+    relabel_runs(
+        sorted(runs.glob("slide_k2_s*")),
+        out / "as_scr",
+        parse_overrides(["method=scr", "collision_budget=1", "contact_model=stall"]),
+    )
+    (condition,) = load_conditions(out)
+    assert sorted({r.method for r in condition.runs}) == ["MCB-K2", "SCR"]
+
+
+def test_seed_list_selects_runs(runs, tmp_path):
+    copied = relabel_runs(sorted(runs.glob("scr_s*")), tmp_path / "out", seeds=parse_seeds("0,2"))
+    assert sorted(p.name for p in copied) == ["scr_s0", "scr_s2"]
+    assert parse_seeds("0-2, 5") == {0, 1, 2, 5}
+
+
+@pytest.mark.parametrize(
+    ("call", "message"),
+    [
+        (
+            lambda src, out: relabel_runs([src / "scr_s0"], out, {"contact_modle": "stall"}),
+            "has no field contact_modle",
+        ),
+        (
+            lambda src, out: [relabel_runs([src / "scr_s0"], out) for _ in range(2)],
+            "exists already",
+        ),
+        (lambda src, out: relabel_runs([src / "scr_s0"], out, seeds={7}), "no run matched"),
+        (lambda src, out: relabel_runs([src], out), "is not a run summary"),
+        (lambda src, out: parse_seeds("0-x"), "bad seed list"),
+        (lambda src, out: parse_overrides(["seed"]), "bad override"),
+    ],
+    ids=["unknown_field", "existing_dest", "no_match", "not_a_run", "bad_seeds", "bad_override"],
+)
+def test_bad_input_is_refused(runs, tmp_path, call, message):
+    with pytest.raises(UserError, match=message):
+        call(runs, tmp_path / "out")
+
+
+def test_script_copies_with_overrides(runs, tmp_path, capsys):
+    main = runpy.run_path(str(ROOT / "scripts" / "relabel_runs.py"))["main"]
+    args = [str(runs / "slide_k2_s1"), "--out", str(tmp_path / "out"), "--set", "seed=5"]
+    assert main([*args, "--seed-offset", "10"]) == 0
+    assert "1 runs copied" in capsys.readouterr().out
+    config = yaml.safe_load((tmp_path / "out" / "slide_k2_s1" / "config.yaml").read_text())
+    assert config["seed"] == 15
