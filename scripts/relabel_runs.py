@@ -5,9 +5,11 @@ Usage: python scripts/relabel_runs.py RUN_DIR... --out OUT [--set KEY=VALUE...]
 
 Each RUN_DIR (config.yaml, eval.csv, optionally replay_stats.json) whose seed is in
 ``--seeds`` is copied to OUT/<its name>, with every ``--set`` field of its config.yaml
-replaced and ``--seed-offset`` added to its seed; the originals are not touched. Several
-calls can fill one OUT. For example, MCB-K2's runs under both contact models pooled against
-SCR, the stall copies first, then the slide ones relabelled with seeds that do not clash:
+replaced and ``--seed-offset`` added to its seed; the originals are not touched. ``--set``
+takes one or more KEY=VALUE up to the next flag, so give it after the run dirs. Every run is
+checked before any is copied, and a copy never overwrites: several calls can fill one OUT.
+For example, MCB-K2's runs under both contact models pooled against SCR, the stall copies
+first, then the slide ones relabelled with seeds that do not clash:
 
     R=docs/results/runs/hard_v5
     python scripts/relabel_runs.py $R/*_scr_seed* $R/*_stall_mcb_k2_seed* --out /tmp/pool
@@ -38,7 +40,7 @@ def main(argv: list[str] | None = None) -> int:
         nargs="+",
         default=[],
         metavar="KEY=VALUE",
-        help="config fields to replace",
+        help="config fields to replace (after the run dirs)",
     )
     parser.add_argument("--seeds", default=None, help="seeds to copy, e.g. 0-9,12 (all)")
     parser.add_argument("--seed-offset", type=int, default=0, help="added to every seed (0)")

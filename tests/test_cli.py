@@ -39,7 +39,7 @@ def results(tmp_path_factory) -> dict[str, subprocess.CompletedProcess]:
     jobs = {}
     for name, (script, args, _) in [*CASES.items(), ("full_error", CASES["unknown_method"])]:
         cmd = [sys.executable, str(SCRIPTS / script), *(a.format(tmp=tmp) for a in args)]
-        if script in ("train.py", "eval.py"):  # the Hydra scripts
+        if script not in ("report.py", "relabel_runs.py"):  # the Hydra scripts
             cmd.append(f"hydra.run.dir={tmp / name}")
         env = dict(os.environ, HYDRA_FULL_ERROR="1" if name == "full_error" else "0")
         jobs[name] = subprocess.Popen(

@@ -29,7 +29,7 @@ def runs(tmp_path):
 
 def test_pooled_copies_join_one_condition_and_keep_the_originals(runs, tmp_path):
     out = tmp_path / "pool"
-    relabel_runs(sorted(runs.glob("s*_k2_s*")), out / "a")  # stall then slide: two conditions
+    relabel_runs(sorted(runs.glob("s*_k2_s*")), out / "a")  # slide and stall: two conditions
     assert len(load_conditions(out)) == 2
     pool = tmp_path / "pool2"
     relabel_runs(sorted(runs.glob("stall_k2_s*")), pool)
@@ -55,7 +55,8 @@ def test_a_method_relabelled_as_the_baseline(runs, tmp_path):
         parse_overrides(["method=scr", "collision_budget=1", "contact_model=stall"]),
     )
     (condition,) = load_conditions(out)
-    assert sorted({r.method for r in condition.runs}) == ["MCB-K2", "SCR"]
+    methods = sorted(r.method for r in condition.runs)
+    assert methods == ["MCB-K2"] * 3 + ["SCR"] * 3
 
 
 def test_seed_list_selects_runs(runs, tmp_path):
@@ -69,7 +70,7 @@ def test_seed_list_selects_runs(runs, tmp_path):
     [
         (
             lambda src, out: relabel_runs([src / "scr_s0"], out, {"contact_modle": "stall"}),
-            "has no field contact_modle",
+            "no config field contact_modle",
         ),
         (
             lambda src, out: [relabel_runs([src / "scr_s0"], out) for _ in range(2)],
@@ -78,19 +79,49 @@ def test_seed_list_selects_runs(runs, tmp_path):
         (lambda src, out: relabel_runs([src / "scr_s0"], out, seeds={7}), "no run matched"),
         (lambda src, out: relabel_runs([src], out), "is not a run summary"),
         (lambda src, out: parse_seeds("0-x"), "bad seed list"),
+        (lambda src, out: parse_seeds("5-3"), "bad seed range"),
+        (lambda src, out: relabel_runs([src / "scr_s0", src / "scr_s0"], out), "two runs named"),
+        (lambda src, out: parse_overrides(["seed=["]), "not valid YAML"),
         (lambda src, out: parse_overrides(["seed"]), "bad override"),
     ],
-    ids=["unknown_field", "existing_dest", "no_match", "not_a_run", "bad_seeds", "bad_override"],
+    ids=[
+        "unknown_field",
+        "existing_dest",
+        "no_match",
+        "not_a_run",
+        "bad_seeds",
+        "reversed_range",
+        "twice",
+        "bad_yaml",
+        "bad_override",
+    ],
 )
 def test_bad_input_is_refused(runs, tmp_path, call, message):
     with pytest.raises(UserError, match=message):
         call(runs, tmp_path / "out")
 
 
-def test_script_copies_with_overrides(runs, tmp_path, capsys):
+def test_bad_run_leaves_no_copy(runs, tmp_path):
+    (runs / "broken").mkdir()
+    with pytest.raises(UserError, match="broken is not a run summary"):
+        relabel_runs([runs / "scr_s0", runs / "broken"], tmp_path / "out")
+    assert not (tmp_path / "out").exists()
+
+
+def test_missing_field_gets_a_default_and_bad_seed_is_refused(runs, tmp_path):
+    config = runs / "scr_s0" / "config.yaml"
+    config.write_text(config.read_text().replace("contact_model: slide\n", ""))
+    (new,) = relabel_runs([runs / "scr_s0"], tmp_path / "a", {"contact_model": "stall"})
+    assert yaml.safe_load((new / "config.yaml").read_text())["contact_model"] == "stall"
+    config.write_text(config.read_text().replace("seed: 0", "seed: null"))
+    with pytest.raises(UserError, match="needs an integer seed"):
+        relabel_runs([runs / "scr_s0"], tmp_path / "b")
+
+
+def test_script_takes_several_overrides_after_one_flag(runs, tmp_path, capsys):
     main = runpy.run_path(str(ROOT / "scripts" / "relabel_runs.py"))["main"]
     args = [str(runs / "slide_k2_s1"), "--out", str(tmp_path / "out"), "--set", "seed=5"]
-    assert main([*args, "--seed-offset", "10"]) == 0
+    assert main([*args, "method=scr", "--seed-offset", "10"]) == 0
     assert "1 runs copied" in capsys.readouterr().out
     config = yaml.safe_load((tmp_path / "out" / "slide_k2_s1" / "config.yaml").read_text())
-    assert config["seed"] == 15
+    assert (config["seed"], config["method"]) == (15, "scr")

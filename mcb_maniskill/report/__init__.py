@@ -11,7 +11,7 @@ Modules, in the order data flows through them:
 - :mod:`.paper`: the paper's numbers, and the filter ablation beside its tables;
 - :mod:`.claims`: the paper's claims, their verdicts and the decision rule;
 - :mod:`.writer`: the report of each condition, ``claims.md`` / ``.csv`` and ``index.md``;
-- :mod:`.page`: tables over every condition, refreshed in place in a results page.
+- :mod:`.page`: tables over every condition, refreshed in place in a results page;
 - :mod:`.relabel`: copies of run summaries with config fields changed, for comparisons across
   conditions or seed batches.
 """

@@ -18,8 +18,10 @@ from pathlib import Path
 
 import yaml
 
+from ..config import TrainConfig, flat_fields
 from ..errors import UserError
 
+_TOP_LEVEL_FIELDS = frozenset(k for k in flat_fields(TrainConfig()) if "." not in k)
 SUMMARY_FILES = ("config.yaml", "eval.csv", "replay_stats.json")
 """The files of a committed run summary; ``replay_stats.json`` is copied where it exists."""
 
@@ -30,9 +32,12 @@ def parse_seeds(spec: str) -> set[int]:
     for part in spec.split(","):
         lo, sep, hi = part.strip().partition("-")
         try:
-            seeds.update(range(int(lo), int(hi if sep else lo) + 1))
+            first, last = int(lo), int(hi if sep else lo)
         except ValueError:
             raise UserError(f"bad seed list {spec!r}: use e.g. 0-9,12") from None
+        if first > last:
+            raise UserError(f"bad seed range {part.strip()!r} in {spec!r}: write it low-high")
+        seeds.update(range(first, last + 1))
     return seeds
 
 
@@ -43,8 +48,26 @@ def parse_overrides(items: Iterable[str]) -> dict[str, object]:
         key, sep, value = item.partition("=")
         if not sep or not key:
             raise UserError(f"bad override {item!r}: use key=value")
-        overrides[key] = yaml.safe_load(value)
+        try:
+            overrides[key] = yaml.safe_load(value)
+        except yaml.YAMLError:
+            raise UserError(f"bad override {item!r}: the value is not valid YAML") from None
     return overrides
+
+
+def _read_config(run_dir: Path) -> dict:
+    """A run summary's config as a dict, checked to be a run's (a mapping with an int seed)."""
+    paths = [run_dir / "config.yaml", run_dir / ".hydra" / "config.yaml"]
+    path = next((p for p in paths if p.is_file()), None)
+    if path is None or not (run_dir / "eval.csv").is_file():
+        raise UserError(f"{run_dir} is not a run summary (needs config.yaml and eval.csv)")
+    try:
+        config = yaml.safe_load(path.read_text())
+    except yaml.YAMLError as err:
+        raise UserError(f"{path} is not valid YAML: {err}".splitlines()[0]) from None
+    if not isinstance(config, dict) or not isinstance(config.get("seed"), int):
+        raise UserError(f"{path} is not a run config (needs an integer seed)")
+    return config
 
 
 def relabel_runs(
@@ -58,31 +81,35 @@ def relabel_runs(
     ``out/<run name>``, with the config fields in ``overrides`` set and ``seed_offset`` added
     to its seed. Returns the new run directories.
 
-    An override must name a field the run's config.yaml already has, and a destination must
-    not exist yet, so a typo or a second copy of the same run is refused, not merged."""
+    An override must name a top-level field of :class:`~mcb_maniskill.config.TrainConfig` or
+    of the run's config, and a destination must not exist yet, so a typo or a second copy of
+    the same run is refused, not merged. Every run is checked before the first is copied, so
+    bad input leaves ``out`` as it was."""
     overrides = dict(overrides or {})
-    copied = []
+    plan: dict[Path, tuple[Path, dict]] = {}
     for run_dir in run_dirs:
-        config_path = run_dir / "config.yaml"
-        if not config_path.is_file() or not (run_dir / "eval.csv").is_file():
-            raise UserError(f"{run_dir} is not a run summary (needs config.yaml and eval.csv)")
-        config = yaml.safe_load(config_path.read_text())
-        unknown = sorted(set(overrides) - set(config))
+        config = _read_config(run_dir)
+        unknown = sorted(set(overrides) - set(config) - _TOP_LEVEL_FIELDS)
         if unknown:
-            raise UserError(f"{config_path} has no field {', '.join(unknown)}")
+            raise UserError(f"{run_dir}: no config field {', '.join(unknown)}")
         if seeds is not None and config["seed"] not in seeds:
             continue
         dest = out / run_dir.name
+        if dest in plan:
+            raise UserError(f"two runs named {run_dir.name}: {plan[dest][0]} and {run_dir}")
         if dest.exists():
             raise UserError(f"{dest} exists already; relabel into a new directory")
-        dest.mkdir(parents=True)
         config.update(overrides)
+        if not isinstance(config["seed"], int):
+            raise UserError(f"seed must be an integer, got {config['seed']!r}")
         config["seed"] += seed_offset
+        plan[dest] = run_dir, config
+    if not plan:
+        raise UserError("no run matched the seed list")
+    for dest, (run_dir, config) in plan.items():
+        dest.mkdir(parents=True)
         (dest / "config.yaml").write_text(yaml.safe_dump(config, sort_keys=False))
         for name in SUMMARY_FILES[1:]:
             if (run_dir / name).is_file():
                 shutil.copy2(run_dir / name, dest / name)
-        copied.append(dest)
-    if not copied:
-        raise UserError("no run matched the seed list")
-    return copied
+    return list(plan)
