@@ -14,14 +14,16 @@ from __future__ import annotations
 
 import shutil
 from collections.abc import Iterable, Mapping
+from dataclasses import fields
 from pathlib import Path
 
 import yaml
 
-from ..config import TrainConfig, flat_fields
+from ..config import TrainConfig
 from ..errors import UserError
+from .runs import config_path
 
-_TOP_LEVEL_FIELDS = frozenset(k for k in flat_fields(TrainConfig()) if "." not in k)
+_TOP_LEVEL_FIELDS = frozenset(f.name for f in fields(TrainConfig))
 SUMMARY_FILES = ("config.yaml", "eval.csv", "replay_stats.json")
 """The files of a committed run summary; ``replay_stats.json`` is copied where it exists."""
 
@@ -56,17 +58,19 @@ def parse_overrides(items: Iterable[str]) -> dict[str, object]:
 
 
 def _read_config(run_dir: Path) -> dict:
-    """A run summary's config as a dict, checked to be a run's (a mapping with an int seed)."""
-    paths = [run_dir / "config.yaml", run_dir / ".hydra" / "config.yaml"]
-    path = next((p for p in paths if p.is_file()), None)
+    """A run summary's config as a dict (``.hydra/config.yaml`` where it has only that)."""
+    try:
+        path = config_path(run_dir)
+    except UserError:
+        path = None
     if path is None or not (run_dir / "eval.csv").is_file():
         raise UserError(f"{run_dir} is not a run summary (needs config.yaml and eval.csv)")
     try:
         config = yaml.safe_load(path.read_text())
     except yaml.YAMLError as err:
         raise UserError(f"{path} is not valid YAML: {err}".splitlines()[0]) from None
-    if not isinstance(config, dict) or not isinstance(config.get("seed"), int):
-        raise UserError(f"{path} is not a run config (needs an integer seed)")
+    if not isinstance(config, dict):
+        raise UserError(f"{path} is not a run config (a mapping of fields)")
     return config
 
 
@@ -100,8 +104,8 @@ def relabel_runs(
         if dest.exists():
             raise UserError(f"{dest} exists already; relabel into a new directory")
         config.update(overrides)
-        if not isinstance(config["seed"], int):
-            raise UserError(f"seed must be an integer, got {config['seed']!r}")
+        if not isinstance(config.get("seed"), int):
+            raise UserError(f"{run_dir}: the run config needs an integer seed")
         config["seed"] += seed_offset
         plan[dest] = run_dir, config
     if not plan:

@@ -114,11 +114,16 @@ def method_label(method: str, budget: int, tau: float | None) -> str:
     return label
 
 
-def _read_config(run_dir: Path) -> DictConfig:
+def config_path(run_dir: Path) -> Path:
+    """A run directory's ``config.yaml``, else Hydra's ``.hydra/config.yaml``."""
     for path in (run_dir / "config.yaml", run_dir / ".hydra" / "config.yaml"):
         if path.is_file():
-            return OmegaConf.load(path)
+            return path
     raise ReportError("no config.yaml or .hydra/config.yaml")
+
+
+def _read_config(run_dir: Path) -> DictConfig:
+    return OmegaConf.load(config_path(run_dir))
 
 
 def _read_curves(path: Path) -> dict[str, Curve]:
