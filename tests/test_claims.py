@@ -162,14 +162,19 @@ def test_fewer_than_three_seeds_per_method_give_no_verdict(tmp_path):
 
 def test_claims_read_the_runs_compared_at_their_common_horizon():
     """SCR runs 10 evaluations, MCB-K2 6 (H = 6000), MCB-K50 3: each claim reads its own runs
-    at the shortest of them, so the short K = 50 runs leave the MCB-K2 claims alone."""
+    at the shortest of them, so the short K = 50 runs leave the MCB-K2 claims alone. Steps to a
+    threshold read past H where every run's crossing is known."""
     scr_runs = [make_run("scr", s, ramp(2 + s, 1.0)) for s in range(3)]  # 80 % at 6000, 7000, 8000
     mcb = [make_run("mcb_k2", s, ramp(0, 1.0)[:6], budget=2) for s in range(3)]
     k50 = [make_run("custom", s, ramp(0, 0.4)[:3], budget=50) for s in range(3)]
     rows = rows_of(scr_runs + mcb + k50)
     final = rows[K2_FINAL]  # SCR's SR at step 6000: 0.8, 0.6, 0.4, not its final 1.0
     assert final.ours == pytest.approx(100 * (1.0 - 0.6))
-    steps = rows[K2_80]  # SCR crossing at 7000 and 8000 counts as censored at 6000 + 1000
+    steps = rows[K2_80]  # every run reaches 80 %: SCR's crossings at 7000 and 8000 count
+    assert steps.ours == pytest.approx(100 * (1 - 4000 / np.mean([6000, 7000, 8000])))
+    assert steps.censored == 0
+    cut = [make_run("scr", s, ramp(2 + s, 1.0)[:6]) for s in range(3)]  # SCR ends at 6000 too
+    steps = rows_of(cut + mcb)[K2_80]  # SCR's crossings at 7000 and 8000: censored at 6000
     assert steps.ours == pytest.approx(100 * (1 - 4000 / np.mean([6000, 7000, 7000])))
     assert (steps.censored, steps.verdict) == (2, INCONCLUSIVE)
     k50_row = rows["MCB-K50 ends with a lower SR than SCR, training family (SCR minus it, pp)"]

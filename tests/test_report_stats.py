@@ -93,9 +93,37 @@ def test_runs_are_read_at_the_common_horizon_of_the_shortest():
     assert alone.horizon == 8000 and alone.values["SCR", "steps_80"].tolist() == [6000.0]
     both = stats.Samples.of([long, short], TRAIN)
     assert both.horizon == 4000
-    assert both.values["SCR", "steps_80"].tolist() == [5000.0, 3000.0]  # long: censored at H
-    assert both.censored["SCR", "steps_80"] == 1
     assert both.values["SCR", "final_sr"].tolist() == [0.6, 0.5]  # SR at step 4000
+    # both runs' first crossing of 80 % is known, so the threshold reads past H
+    assert both.threshold_horizons["steps_80"] == 8000
+    assert both.values["SCR", "steps_80"].tolist() == [6000.0, 3000.0]
+    assert both.censored["SCR", "steps_80"] == 0
+
+
+def test_a_short_run_that_never_reaches_a_threshold_caps_its_horizon():
+    long = make_run("scr", 0, (0.0, 0.2, 0.4, 0.6, 0.6, 0.9, 0.9, 0.9))  # 80 % at 6000
+    short = make_run("scr", 1, (0.0, 0.2, 0.3, 0.5))  # never 80 %, ends at 4000
+    both = stats.Samples.of([long, short], TRAIN)
+    assert stats.threshold_horizon([long, short], TRAIN, 0.8) == 4000
+    assert both.values["SCR", "steps_80"].tolist() == [5000.0, 5000.0]  # both censored at 4000
+    assert both.censored["SCR", "steps_80"] == 2
+    assert both.values["SCR", "steps_50"].tolist() == [4000.0, 4000.0]  # 50 %: both reach it
+    assert both.threshold_horizons["steps_50"] == 8000
+
+
+def test_a_continued_run_resolves_its_own_censoring_only():
+    """Runs censored at 4000 continued to 8000: one arrives, one does not; the run that
+    reached 80 % by 4000 and stopped there is read as before."""
+    arrives = make_run("scr", 0, (0.0, 0.2, 0.4, 0.6, 0.7, 0.9, 0.9, 0.9))  # 80 % at 6000
+    never = make_run("scr", 1, (0.0, 0.2, 0.4, 0.6, 0.7, 0.7, 0.7, 0.7))
+    early = make_run("scr", 2, (0.0, 0.2, 0.9, 0.9))  # 80 % at 3000, ends at 4000
+    samples = stats.Samples.of([arrives, never, early], TRAIN)
+    assert samples.horizon == 4000 and samples.threshold_horizons["steps_80"] == 8000
+    assert samples.values["SCR", "steps_80"].tolist() == [6000.0, 9000.0, 3000.0]
+    assert samples.censored["SCR", "steps_80"] == 1
+    assert samples.values["SCR", "final_sr"].tolist() == [0.6, 0.6, 0.9]  # still at H
+    note = steps_intervals_table([arrives, never, early]).notes
+    assert f"H: {TRAIN} 4,000 (H_t: 50 % SR 8,000; 70 % SR 8,000; 80 % SR 8,000)." in note
 
 
 def test_late_window_sr_is_the_mean_over_the_last_tenth_of_the_common_horizon():

@@ -14,8 +14,9 @@ bound only). Our 95 % bootstrap interval ``[lo, hi]`` of the effect (:mod:`.stat
 
 Each claim reads the runs it compares at their common horizon H, the last evaluation step of
 the shortest of them (:func:`.stats.common_horizon`), so that runs of different lengths in one
-condition are compared over the same training steps. A claim whose runs a condition lacks
-gives no row for it.
+condition are compared over the same training steps; steps to a threshold read to the
+threshold's horizon H_t >= H (:func:`.stats.threshold_horizon`), up to which every run's first
+crossing is known. A claim whose runs a condition lacks gives no row for it.
 """
 
 from __future__ import annotations
@@ -76,9 +77,12 @@ handful of seeds it still undercovers. A verdict therefore needs at least
 
 Common horizon: each claim reads the runs it compares at their common horizon H, the last
 evaluation step of the shortest of them, so that runs of different lengths are compared over
-the same training steps: steps to a threshold count only crossings at steps ≤ H, and the final
-SR is the last evaluation at or before H. A run that has not reached a threshold by H is
-censored: it counts as H + eval_every, the earliest step it could still reach it at, so its
+the same training steps: the final SR is the last evaluation at or before H. Steps to a
+threshold count crossings at steps ≤ H_t, the last evaluation of the shortest run compared
+that never reaches the threshold (of the longest where all do): up to H_t every run's first
+crossing is known, so a run continued past the others resolves its own censoring and gains
+no head start, and with runs of one length H_t = H. A run that has not reached a threshold by
+H_t is censored: it counts as H_t + eval_every, the earliest step it could still reach it at, so its
 steps are a lower bound, and an effect computed with it is a bound rather than an estimate
 (if neither method reaches the threshold, every seed has the same value and the interval is
 [0, 0] although nothing was measured). *censored* counts such runs of both methods; the

@@ -10,13 +10,18 @@ as it does for a method whose seeds all reach SR 1.
 
 Runs of one condition may differ in length (``total_steps`` is not part of a condition), so
 the runs compared are all read at their *common horizon* H, the last evaluation step of the
-shortest of them (:func:`common_horizon`); evaluations after H are ignored. Per run and
+shortest of them (:func:`common_horizon`); evaluations after H are ignored, except by the
+steps to a threshold, which read to a horizon of their own (below). Per run and
 evaluation env, the measures (:data:`MEASURES`) are:
 
-- steps to reach 50 / 70 / 80 % SR, counting crossings at steps <= H only. A run that has not
-  reached the threshold by H is *censored*: it counts as H plus its ``eval_every``, the earliest
-  step it could still have reached it at, so a mean over censored runs is a lower bound and
-  the tables and claims count them;
+- steps to reach 50 / 70 / 80 % SR, counting crossings at steps <= the threshold's horizon
+  H_t (:func:`threshold_horizon`): the last evaluation of the shortest run that has not reached
+  the threshold by its end, or the longest run's where every run reaches it. Up to H_t every
+  run's first crossing is known, so a run that ran longer than the rest can only resolve its own
+  censoring, never gain a head start: with runs of one length, H_t = H. A run that has not
+  reached the threshold by H_t is *censored*: it counts as H_t plus its ``eval_every``, the
+  earliest step it could still have reached it at, so a mean over censored runs is a lower
+  bound and the tables and claims count them;
 - the final SR, at the run's last evaluation at or before H;
 - the early-window AUC: the normalised area under the SR curve over the first
   :data:`EARLY_FRACTION` of training, i.e. the mean SR over the evaluation steps in (0, W] with
@@ -170,6 +175,15 @@ def common_horizon(runs: Sequence[Run], env_id: str) -> int:
     return min(int(c.steps[-1]) for c in curves_in(runs, env_id))
 
 
+def threshold_horizon(runs: Sequence[Run], env_id: str, threshold: float) -> int:
+    """Horizon H_t of the steps to ``threshold``: the last evaluation step of the shortest of
+    ``runs`` that never reaches it in ``env_id``, or of the longest where every run does. It is
+    the last step at which every run's first crossing (or its absence) is known."""
+    curves = curves_in(runs, env_id)
+    open_ends = [int(c.steps[-1]) for c in curves if c.first_step_reaching(threshold) is None]
+    return min(open_ends) if open_ends else max(int(c.steps[-1]) for c in curves)
+
+
 @dataclass(frozen=True)
 class Estimate:
     """A measure's mean over one method's seeds in one env."""
@@ -214,31 +228,35 @@ class PairedComparison:
 
 @dataclass(frozen=True)
 class Samples:
-    """Each measure's per-seed values for every method in one env, all read at the runs'
-    common ``horizon``."""
+    """Each measure's per-seed values for every method in one env, read at the runs' common
+    ``horizon``, the steps to a threshold at its own (``threshold_horizons``, by measure key)."""
 
     env_id: str
     horizon: int
+    threshold_horizons: dict[str, int]
     values: dict[tuple[str, str], np.ndarray]  # (method, measure key) -> values by seed
     censored: dict[tuple[str, str], int]
     seeds: dict[tuple[str, str], np.ndarray]  # the seed of each value
 
     @classmethod
     def of(cls, runs: Sequence[Run], env_id: str) -> Samples:
-        """The samples of ``runs`` evaluated in ``env_id``, read at their :func:`common_horizon`."""
+        """The samples of ``runs`` evaluated in ``env_id``, read at their :func:`common_horizon`
+        (the steps to a threshold at its :func:`threshold_horizon`)."""
         evaluated = [r for r in runs if env_id in r.curves]
         common = common_horizon(evaluated, env_id)
+        reach = {m.key: threshold_horizon(evaluated, env_id, m.threshold) for m in STEPS_MEASURES}
         values, censored, seeds = {}, {}, {}
         for method, same in by_method(evaluated).items():
             same = sorted(same, key=lambda r: r.seed)
             for measure in MEASURES:
-                read = [(r.seed, *measure.value(r, r.curves[env_id], common)) for r in same]
+                horizon = reach.get(measure.key, common)
+                read = [(r.seed, *measure.value(r, r.curves[env_id], horizon)) for r in same]
                 found = [(seed, v) for seed, v, _ in read if not math.isnan(v)]
                 if found:
                     seeds[method, measure.key] = np.array([seed for seed, _ in found])
                     values[method, measure.key] = np.array([v for _, v in found])
                     censored[method, measure.key] = sum(c for _, _, c in read)
-        return cls(env_id, common, values, censored, seeds)
+        return cls(env_id, common, reach, values, censored, seeds)
 
     def methods(self) -> list[str]:
         return list(dict.fromkeys(m for m, _ in self.values))

@@ -14,7 +14,7 @@ from dataclasses import dataclass
 from pathlib import Path
 
 from ..transitions import EARLY_STEPS as EARLY
-from .runs import BASELINE, METRICS, REPLAY_KEYS, Run, by_method, env_ids
+from .runs import BASELINE, METRICS, REPLAY_KEYS, THRESHOLDS, Run, by_method, env_ids
 from .stats import (
     EARLY_AUC,
     EARLY_FRACTION,
@@ -32,6 +32,7 @@ from .stats import (
     comparisons,
     estimates,
     paired_comparisons,
+    threshold_horizon,
 )
 from .summaries import FinalMetrics, ReplaySummary, SrRange, Stat, ThresholdSteps
 
@@ -263,16 +264,27 @@ def _stats_notes(baseline: str) -> str:
 
 
 CENSORED_NOTE = (
-    "A run that has not reached a threshold by H counts as H + eval_every (censored, counted "
-    "in *Censored*), so a mean with censored runs is a lower bound."
+    "Steps to a threshold count crossings up to its horizon H_t, the last evaluation step of "
+    "the shortest run that never reaches it (H where the runs are of one length). A run that "
+    "has not reached a threshold by H_t counts as H_t + eval_every (censored, counted in "
+    "*Censored*), so a mean with censored runs is a lower bound."
 )
 
 
+def _horizons(runs: Sequence[Run], env_id: str) -> str:
+    """``env_id``'s common horizon, and each threshold's horizon that differs from it."""
+    common = common_horizon(runs, env_id)
+    reach = ((t, threshold_horizon(runs, env_id, t)) for t in THRESHOLDS)
+    longer = "; ".join(f"{100 * t:.0f} % SR {h:,}" for t, h in reach if h != common)
+    return f"{env_id} {common:,}" + (f" (H_t: {longer})" if longer else "")
+
+
 def _horizon_note(runs: Sequence[Run]) -> str:
-    horizons = "; ".join(f"{env}: {common_horizon(runs, env):,}" for env in env_ids(runs))
+    horizons = ", ".join(_horizons(runs, env) for env in env_ids(runs))
     return (
         "Every run is read at the common horizon H, the last evaluation step of the shortest run "
-        f"in that env ({horizons}); later evaluations are ignored."
+        "in that env, and later evaluations are ignored, except by the steps to a threshold. "
+        f"H: {horizons}."
     )
 
 
