@@ -264,6 +264,19 @@ def test_steps_to_threshold_and_reduction(runs):
     assert math.isnan(never.steps.mean) and math.isnan(never.reduction)
 
 
+def test_steps_to_threshold_ignore_crossings_after_a_shorter_run_that_never_arrives():
+    """An SCR run that ends at 4000 short of 80 % caps the threshold's horizon at 4000, so an
+    MCB-K2 run that ran on to cross at 6000 counts as never reaching it."""
+    short = make_run("scr", 0, (0.1, 0.3, 0.5, 0.6))
+    longer = make_run("mcb_k2", 0, (0.1, 0.3, 0.5, 0.6, 0.7, 0.9), budget=2)
+    rows = by_key(report.steps_to_threshold([short, longer]), "method", "env_id", "threshold")
+    assert rows["MCB-K2", TRAIN, 0.8].never == 1
+    assert rows["MCB-K2", TRAIN, 0.5].steps.mean == 3000  # both reach 50 %: read in full
+    scr_arrives = make_run("scr", 0, (0.1, 0.3, 0.9, 0.9))  # 80 % at 3000: its crossing known
+    rows = by_key(report.steps_to_threshold([scr_arrives, longer]), "method", "env_id", "threshold")
+    assert rows["MCB-K2", TRAIN, 0.8].steps.mean == 6000
+
+
 def test_threshold_without_scr_has_no_reduction(runs):
     rows = report.steps_to_threshold([r for r in runs if r.method != "SCR"])
     assert rows and all(math.isnan(r.reduction) for r in rows)

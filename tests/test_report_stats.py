@@ -155,3 +155,14 @@ def test_paired_comparison_takes_the_shared_seeds_and_resamples_them_as_pairs():
     row = next(r for r in table.rows if r[2] == stats.FINAL_SR.label)
     assert row[:5] == ("MCB-K2", TRAIN, "final SR", "pp", 5)
     assert row[7].estimate == pytest.approx(5.0)
+
+
+def test_a_censored_run_counts_as_its_next_evaluation_after_the_horizon():
+    """H_t = 3000 from a run evaluated every 1000; a run evaluated every 2000 that has not
+    reached 80 % by then could still reach it at 4000, its next evaluation."""
+    short = make_run("scr", 0, (0.1, 0.2, 0.3))  # never 80 %, ends at 3000
+    coarse = make_run("scr", 1, (0.2, 0.9, 0.9), every=2000)  # 80 % at 4000
+    samples = stats.Samples.of([short, coarse], TRAIN)
+    assert samples.threshold_horizons["steps_80"] == 3000
+    assert samples.values["SCR", "steps_80"].tolist() == [4000.0, 4000.0]
+    assert samples.censored["SCR", "steps_80"] == 2

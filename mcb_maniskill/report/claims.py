@@ -82,10 +82,11 @@ threshold count crossings at steps ≤ H_t, the last evaluation of the shortest 
 that never reaches the threshold (of the longest where all do): up to H_t every run's first
 crossing is known, so a run continued past the others resolves its own censoring and gains
 no head start, and with runs of one length H_t = H. A run that has not reached a threshold by
-H_t is censored: it counts as H_t + eval_every, the earliest step it could still reach it at, so its
-steps are a lower bound, and an effect computed with it is a bound rather than an estimate
-(if neither method reaches the threshold, every seed has the same value and the interval is
-[0, 0] although nothing was measured). *censored* counts such runs of both methods; the
+H_t is censored: it counts as its first evaluation step after H_t (H_t + eval_every), the
+earliest step it could still reach it at, so its steps are a lower bound, and an effect
+computed with it is a bound rather than an estimate (if neither method reaches the
+threshold, every seed has the same value and the interval is [0, 0] although nothing was
+measured). *censored* counts such runs of both methods; the
 stored-ratio claim uses each run's counters over its whole training.
 
 *ours*, *ci_low* and *ci_high* are the effect and its interval in % (relative reduction of

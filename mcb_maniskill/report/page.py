@@ -102,9 +102,9 @@ def overview_table(conditions: Sequence[Condition]) -> Table:
             )
     notes = (
         "Means over seeds with 95 % percentile bootstrap intervals. A censored run never "
-        "reached the threshold by its horizon (H, or later where every run that never "
-        "reaches it ran longer than H); its step count is then that horizon + one evaluation "
-        "interval, a lower bound, so a censored mean is a bound too."
+        "reached the threshold by the threshold's horizon H_t (H, or later where every run "
+        "that never reaches it ran longer than H); its step count is then H_t + one "
+        "evaluation interval, a lower bound, so a censored mean is a bound too."
     )
     return Table("overview", "Every condition at a glance", cols, cells, notes)
 

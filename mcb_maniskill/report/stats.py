@@ -19,9 +19,10 @@ evaluation env, the measures (:data:`MEASURES`) are:
   the threshold by its end, or the longest run's where every run reaches it. Up to H_t every
   run's first crossing is known, so a run that ran longer than the rest can only resolve its own
   censoring, never gain a head start: with runs of one length, H_t = H. A run that has not
-  reached the threshold by H_t is *censored*: it counts as H_t plus its ``eval_every``, the
-  earliest step it could still have reached it at, so a mean over censored runs is a lower
-  bound and the tables and claims count them;
+  reached the threshold by H_t is *censored*: it counts as its first evaluation step after H_t
+  (H_t plus its ``eval_every`` where H_t is one of its evaluation steps), the earliest step it
+  could still have reached it at, so a mean over censored runs is a lower bound and the
+  tables and claims count them;
 - the final SR, at the run's last evaluation at or before H;
 - the early-window AUC: the normalised area under the SR curve over the first
   :data:`EARLY_FRACTION` of training, i.e. the mean SR over the evaluation steps in (0, W] with
@@ -151,8 +152,8 @@ class Measure:
         seen = curve.until(horizon)
         if self.threshold is not None:
             step = seen.first_step_reaching(self.threshold)
-            if step is None:
-                return float(horizon + run.eval_every), True
+            if step is None:  # its first evaluation after the horizon
+                return float((horizon // run.eval_every + 1) * run.eval_every), True
             return float(step), False
         if self.window is None:  # final SR
             return (seen.final("sr") if seen.steps.size else math.nan), False
@@ -177,8 +178,8 @@ def common_horizon(runs: Sequence[Run], env_id: str) -> int:
 
 def threshold_horizon(runs: Sequence[Run], env_id: str, threshold: float) -> int:
     """Horizon H_t of the steps to ``threshold``: the last evaluation step of the shortest of
-    ``runs`` that never reaches it in ``env_id``, or of the longest where every run does. It is
-    the last step at which every run's first crossing (or its absence) is known."""
+    ``runs`` that never reaches it in ``env_id``, or of the longest where every run does: a
+    step up to which every run's first crossing (or its absence) is known."""
     curves = curves_in(runs, env_id)
     open_ends = [int(c.steps[-1]) for c in curves if c.first_step_reaching(threshold) is None]
     return min(open_ends) if open_ends else max(int(c.steps[-1]) for c in curves)

@@ -27,6 +27,7 @@ from .runs import (
     group,
     tau_key,
 )
+from .stats import threshold_horizon
 
 logger = logging.getLogger(__name__)
 
@@ -129,11 +130,14 @@ def final_metrics(runs: Sequence[Run]) -> list[FinalMetrics]:
 def steps_to_threshold(
     runs: Sequence[Run], thresholds: Sequence[float] = THRESHOLDS, baseline: str = BASELINE
 ) -> list[ThresholdSteps]:
-    """Training steps to first reach each SR threshold per method and env, vs ``baseline``."""
+    """Training steps to first reach each SR threshold per method and env, vs ``baseline``,
+    counting crossings up to the threshold's horizon over all ``runs`` (:mod:`.stats`)."""
     found: dict[tuple[str, str, float], tuple[Stat, int]] = {}
     for method, env_id, same in by_method_and_env(runs):
         for threshold in thresholds:
-            steps = [c.first_step_reaching(threshold) for c in curves_in(same, env_id)]
+            horizon = threshold_horizon(runs, env_id, threshold)
+            curves = curves_in(same, env_id)
+            steps = [c.until(horizon).first_step_reaching(threshold) for c in curves]
             reached = [s for s in steps if s is not None]
             found[method, env_id, threshold] = (Stat.of(reached), len(steps) - len(reached))
     rows = []

@@ -265,26 +265,28 @@ def _stats_notes(baseline: str) -> str:
 
 CENSORED_NOTE = (
     "Steps to a threshold count crossings up to its horizon H_t, the last evaluation step of "
-    "the shortest run that never reaches it (H where the runs are of one length). A run that "
-    "has not reached a threshold by H_t counts as H_t + eval_every (censored, counted in "
-    "*Censored*), so a mean with censored runs is a lower bound."
+    "the shortest run in the table that never reaches it (of the longest where all do; H_t = "
+    "H where the runs are of one length), listed after H where it differs. A run that has not "
+    "reached a threshold by H_t counts as its next evaluation step, H_t + eval_every "
+    "(censored, counted in *Censored*), so a mean with censored runs is a lower bound."
 )
 
 
-def _horizons(runs: Sequence[Run], env_id: str) -> str:
-    """``env_id``'s common horizon, and each threshold's horizon that differs from it."""
+def _horizons(runs: Sequence[Run], env_id: str, steps: bool) -> str:
+    """``env_id``'s common horizon H and, if ``steps``, each threshold's that differs from H."""
     common = common_horizon(runs, env_id)
-    reach = ((t, threshold_horizon(runs, env_id, t)) for t in THRESHOLDS)
+    reach = ((t, threshold_horizon(runs, env_id, t)) for t in THRESHOLDS if steps)
     longer = "; ".join(f"{100 * t:.0f} % SR {h:,}" for t, h in reach if h != common)
     return f"{env_id} {common:,}" + (f" (H_t: {longer})" if longer else "")
 
 
-def _horizon_note(runs: Sequence[Run]) -> str:
-    horizons = ", ".join(_horizons(runs, env) for env in env_ids(runs))
+def _horizon_note(runs: Sequence[Run], steps: bool = True) -> str:
+    """The common horizon H in every env and, if ``steps``, the thresholds' own."""
+    horizons = ", ".join(_horizons(runs, env, steps) for env in env_ids(runs))
+    later = ", except by the steps to a threshold" if steps else ""
     return (
         "Every run is read at the common horizon H, the last evaluation step of the shortest run "
-        "in that env, and later evaluations are ignored, except by the steps to a threshold. "
-        f"H: {horizons}."
+        f"in that env, and later evaluations are ignored{later}. H: {horizons}."
     )
 
 
@@ -341,7 +343,7 @@ def sr_intervals_table(runs: Sequence[Run], baseline: str = BASELINE) -> Table:
         f"evaluations in [{1 - LATE_FRACTION:g} H, H]."
     )
     title = "Final SR, early-window AUC and late-window SR: bootstrap intervals over seeds"
-    notes = f"{_stats_notes(baseline)} {_horizon_note(runs)} {measures_note}"
+    notes = f"{_stats_notes(baseline)} {_horizon_note(runs, steps=False)} {measures_note}"
     return Table("sr_intervals", title, cols, cells, notes)
 
 
