@@ -86,8 +86,8 @@ H_t is censored: it counts as its first evaluation step after H_t (H_t + eval_ev
 earliest step it could still reach it at, so its steps are a lower bound, and an effect
 computed with it is a bound rather than an estimate (if neither method reaches the
 threshold, every seed has the same value and the interval is [0, 0] although nothing was
-measured). *censored* counts such runs of both methods; the
-stored-ratio claim uses each run's counters over its whole training.
+measured). *censored* counts such runs of both methods; the stored-ratio claim uses each
+run's counters over its whole training.
 
 *ours*, *ci_low* and *ci_high* are the effect and its interval in % (relative reduction of
 mean steps vs SCR) or percentage points (differences of mean final SR, of SR ranges over the

@@ -132,10 +132,11 @@ def steps_to_threshold(
 ) -> list[ThresholdSteps]:
     """Training steps to first reach each SR threshold per method and env, vs ``baseline``,
     counting crossings up to the threshold's horizon over all ``runs`` (:mod:`.stats`)."""
+    horizons = {(e, t): threshold_horizon(runs, e, t) for e in env_ids(runs) for t in thresholds}
     found: dict[tuple[str, str, float], tuple[Stat, int]] = {}
     for method, env_id, same in by_method_and_env(runs):
         for threshold in thresholds:
-            horizon = threshold_horizon(runs, env_id, threshold)
+            horizon = horizons[env_id, threshold]
             curves = curves_in(same, env_id)
             steps = [c.until(horizon).first_step_reaching(threshold) for c in curves]
             reached = [s for s in steps if s is not None]
