@@ -125,3 +125,39 @@ def test_script_takes_several_overrides_after_one_flag(runs, tmp_path, capsys):
     assert "1 runs copied" in capsys.readouterr().out
     config = yaml.safe_load((tmp_path / "out" / "slide_k2_s1" / "config.yaml").read_text())
     assert (config["seed"], config["method"]) == (15, "scr")
+
+
+def _shorter_copy(run, dest, rows: int, **changes: str):
+    """``run`` as it stood after its first ``rows`` eval.csv lines, config fields changed."""
+    dest.mkdir(parents=True)
+    lines = (run / "eval.csv").read_text().splitlines(keepends=True)
+    (dest / "eval.csv").write_text("".join(lines[:rows]))
+    config = yaml.safe_load((run / "config.yaml").read_text()) | changes
+    (dest / "config.yaml").write_text(yaml.safe_dump(config))
+    return dest
+
+
+def test_longest_keeps_a_continued_run_at_its_longest(runs, tmp_path):
+    short = _shorter_copy(runs / "scr_s0", tmp_path / "short" / "scr_s0", 5, total_steps=2000)
+    long = runs / "scr_s0"
+    for order in ([short, long], [long, short]):
+        out = tmp_path / f"out_{order[0].parent.name}"
+        (new,) = relabel_runs(order, out, longest=True)
+        assert (new / "eval.csv").read_text() == (long / "eval.csv").read_text()
+    with pytest.raises(UserError, match="two runs named scr_s0"):
+        relabel_runs([short, long], tmp_path / "refused")
+
+
+@pytest.mark.parametrize(
+    ("changes", "message"),
+    [({"contact_model": "stall"}, "differ in contact_model"), ({}, "eval.csv rows differ")],
+    ids=["setting", "rows"],
+)
+def test_longest_refuses_two_different_runs(runs, tmp_path, changes, message):
+    other = _shorter_copy(runs / "scr_s0", tmp_path / "other" / "scr_s0", 5, **changes)
+    if not changes:
+        with (other / "eval.csv").open("a") as f:
+            f.write("3000,MCBNav-v0,0.1,0.3,90,-0.8\n")
+    with pytest.raises(UserError, match=message):
+        relabel_runs([runs / "scr_s0", other], tmp_path / "out", longest=True)
+    assert not (tmp_path / "out").exists()

@@ -7,7 +7,8 @@ contact model against the other, or one batch of seeds alone. :func:`relabel_run
 the summary files of chosen runs into a new directory, with config fields set to new values
 and the seed shifted where two copies would otherwise share one, so that
 ``scripts/report.py`` run on that directory makes the comparison. The originals are not
-touched.
+touched. With ``longest``, a run kept under several lengths (a run continued with
+``resume=true``) is copied once, at its longest.
 """
 
 from __future__ import annotations
@@ -19,7 +20,7 @@ from pathlib import Path
 
 import yaml
 
-from ..config import TrainConfig
+from ..config import LENGTH_AND_LOGGING_FIELDS, TrainConfig
 from ..errors import UserError
 from .runs import config_path
 
@@ -74,16 +75,39 @@ def _read_config(run_dir: Path) -> dict:
     return config
 
 
+def _longer_of(first: tuple[Path, dict], second: tuple[Path, dict]) -> tuple[Path, dict]:
+    """The longer of two summaries of one run, continued: their configs agree but for length
+    and logging, and the shorter eval.csv is the start of the longer one."""
+    (dir_a, cfg_a), (dir_b, cfg_b) = first, second
+    differ = sorted(
+        key
+        for key in (set(cfg_a) | set(cfg_b)) - LENGTH_AND_LOGGING_FIELDS
+        if cfg_a.get(key) != cfg_b.get(key)
+    )
+    if differ:
+        raise UserError(f"{dir_a} and {dir_b} are not one run: they differ in {', '.join(differ)}")
+    rows_a, rows_b = ((d / "eval.csv").read_text().splitlines() for d in (dir_a, dir_b))
+    shorter, longer = sorted((rows_a, rows_b), key=len)
+    if longer[: len(shorter)] != shorter:
+        raise UserError(f"{dir_a} and {dir_b} are not one run: their eval.csv rows differ")
+    return first if rows_a is longer else second
+
+
 def relabel_runs(
     run_dirs: Iterable[Path],
     out: Path,
     overrides: Mapping[str, object] | None = None,
     seeds: set[int] | None = None,
     seed_offset: int = 0,
+    longest: bool = False,
 ) -> list[Path]:
     """Copy each run in ``run_dirs`` whose seed is in ``seeds`` (all if None) to
     ``out/<run name>``, with the config fields in ``overrides`` set and ``seed_offset`` added
     to its seed. Returns the new run directories.
+
+    Runs of the same name are refused, unless ``longest`` is set: then they must be one run
+    at several lengths (configs equal but for length and logging, each eval.csv the start of
+    the longest), and the longest is copied.
 
     An override must name a top-level field of :class:`~mcb_maniskill.config.TrainConfig` or
     of the run's config, and a destination must not exist yet, so a typo or a second copy of
@@ -99,15 +123,18 @@ def relabel_runs(
         if seeds is not None and config["seed"] not in seeds:
             continue
         dest = out / run_dir.name
-        if dest in plan:
+        if dest in plan and not longest:
             raise UserError(f"two runs named {run_dir.name}: {plan[dest][0]} and {run_dir}")
         if dest.exists():
             raise UserError(f"{dest} exists already; relabel into a new directory")
+        plan[dest] = (
+            _longer_of(plan[dest], (run_dir, config)) if dest in plan else (run_dir, config)
+        )
+    for run_dir, config in plan.values():
         config.update(overrides)
         if not isinstance(config.get("seed"), int):
             raise UserError(f"{run_dir}: the run config needs an integer seed")
         config["seed"] += seed_offset
-        plan[dest] = run_dir, config
     if not plan:
         raise UserError("no run matched the seed list")
     for dest, (run_dir, config) in plan.items():
