@@ -57,8 +57,8 @@ def main(argv: list[str] | None = None) -> int:
         args.out,
         parse_overrides(args.overrides),
         seeds,
-        args.seed_offset,
-        args.longest,
+        seed_offset=args.seed_offset,
+        longest=args.longest,
     )
     print(f"{len(copied)} runs copied to {args.out}")
     return 0

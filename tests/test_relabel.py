@@ -2,7 +2,9 @@
 
 from __future__ import annotations
 
+import itertools
 import runpy
+from pathlib import Path
 
 import pytest
 import yaml
@@ -80,7 +82,11 @@ def test_seed_list_selects_runs(runs, tmp_path):
         (lambda src, out: relabel_runs([src], out), "is not a run summary"),
         (lambda src, out: parse_seeds("0-x"), "bad seed list"),
         (lambda src, out: parse_seeds("5-3"), "bad seed range"),
-        (lambda src, out: relabel_runs([src / "scr_s0", src / "scr_s0"], out), "two runs named"),
+        (lambda src, out: relabel_runs([src / "scr_s0", src / "scr_s0"], out), "given twice"),
+        (
+            lambda src, out: relabel_runs([src / "scr_s0", src / "scr_s0"], out, longest=True),
+            "given twice",
+        ),
         (lambda src, out: parse_overrides(["seed=["]), "not valid YAML"),
         (lambda src, out: parse_overrides(["seed"]), "bad override"),
     ],
@@ -92,6 +98,7 @@ def test_seed_list_selects_runs(runs, tmp_path):
         "bad_seeds",
         "reversed_range",
         "twice",
+        "twice_longest",
         "bad_yaml",
         "bad_override",
     ],
@@ -127,30 +134,52 @@ def test_script_takes_several_overrides_after_one_flag(runs, tmp_path, capsys):
     assert (config["seed"], config["method"]) == (15, "scr")
 
 
-def _shorter_copy(run, dest, rows: int, **changes: str):
-    """``run`` as it stood after its first ``rows`` eval.csv lines, config fields changed."""
+def _shorter_copy(run: Path, dest: Path, lines: int, **changes: object) -> Path:
+    """``run`` as it stood after the first ``lines`` lines of its eval.csv (the header
+    included), with config fields changed."""
     dest.mkdir(parents=True)
-    lines = (run / "eval.csv").read_text().splitlines(keepends=True)
-    (dest / "eval.csv").write_text("".join(lines[:rows]))
+    rows = (run / "eval.csv").read_text().splitlines(keepends=True)
+    (dest / "eval.csv").write_text("".join(rows[:lines]))
     config = yaml.safe_load((run / "config.yaml").read_text()) | changes
     (dest / "config.yaml").write_text(yaml.safe_dump(config))
     return dest
 
 
 def test_longest_keeps_a_continued_run_at_its_longest(runs, tmp_path):
-    short = _shorter_copy(runs / "scr_s0", tmp_path / "short" / "scr_s0", 5, total_steps=2000)
     long = runs / "scr_s0"
-    for order in ([short, long], [long, short]):
-        out = tmp_path / f"out_{order[0].parent.name}"
-        (new,) = relabel_runs(order, out, longest=True)
+    short = _shorter_copy(long, tmp_path / "a" / "scr_s0", 5, total_steps=2000)
+    mid = _shorter_copy(long, tmp_path / "b" / "scr_s0", 7, total_steps=3000, resume=True)
+    for i, order in enumerate(itertools.permutations([short, mid, long])):
+        out = tmp_path / f"out{i}"
+        (new,) = relabel_runs(order, out, {"method": "x"}, seed_offset=10, longest=True)
         assert (new / "eval.csv").read_text() == (long / "eval.csv").read_text()
+        config = yaml.safe_load((new / "config.yaml").read_text())
+        assert (config["total_steps"], config["seed"], config["method"]) == (5000, 10, "x")
     with pytest.raises(UserError, match="two runs named scr_s0"):
         relabel_runs([short, long], tmp_path / "refused")
 
 
+def test_longest_of_equal_rows_is_the_one_run_further(runs, tmp_path):
+    """A run continued past its last eval has the same rows and more total_steps."""
+    long = runs / "scr_s0"
+    further = _shorter_copy(long, tmp_path / "a" / "scr_s0", 11, total_steps=5500)
+    for i, order in enumerate(([long, further], [further, long])):
+        (new,) = relabel_runs(order, tmp_path / f"out{i}", longest=True)
+        assert yaml.safe_load((new / "config.yaml").read_text())["total_steps"] == 5500
+
+
+def test_script_longest_flag(runs, tmp_path, capsys):
+    main = runpy.run_path(str(ROOT / "scripts" / "relabel_runs.py"))["main"]
+    short = _shorter_copy(runs / "scr_s0", tmp_path / "a" / "scr_s0", 5, total_steps=2000)
+    args = [str(short), str(runs / "scr_s0"), "--out", str(tmp_path / "out")]
+    assert main([*args, "--longest"]) == 0
+    assert "1 runs copied" in capsys.readouterr().out
+    assert (tmp_path / "out" / "scr_s0" / "eval.csv").read_text().count("\n") == 11
+
+
 @pytest.mark.parametrize(
     ("changes", "message"),
-    [({"contact_model": "stall"}, "differ in contact_model"), ({}, "eval.csv rows differ")],
+    [({"contact_model": "stall"}, "contact_model: slide vs stall"), ({}, "eval.csv rows differ")],
     ids=["setting", "rows"],
 )
 def test_longest_refuses_two_different_runs(runs, tmp_path, changes, message):

@@ -77,20 +77,25 @@ def _read_config(run_dir: Path) -> dict:
 
 def _longer_of(first: tuple[Path, dict], second: tuple[Path, dict]) -> tuple[Path, dict]:
     """The longer of two summaries of one run, continued: their configs agree but for length
-    and logging, and the shorter eval.csv is the start of the longer one."""
+    and logging, and the shorter eval.csv is the start of the longer one. Of two with the
+    same rows, the one with more ``total_steps`` (a run continued past its last eval)."""
     (dir_a, cfg_a), (dir_b, cfg_b) = first, second
-    differ = sorted(
-        key
-        for key in (set(cfg_a) | set(cfg_b)) - LENGTH_AND_LOGGING_FIELDS
+    differ = [
+        f"{key}: {cfg_a.get(key)} vs {cfg_b.get(key)}"
+        for key in sorted((set(cfg_a) | set(cfg_b)) - LENGTH_AND_LOGGING_FIELDS)
         if cfg_a.get(key) != cfg_b.get(key)
-    )
+    ]
     if differ:
-        raise UserError(f"{dir_a} and {dir_b} are not one run: they differ in {', '.join(differ)}")
+        raise UserError(f"{dir_a} and {dir_b} are not one run: {'; '.join(differ)}")
     rows_a, rows_b = ((d / "eval.csv").read_text().splitlines() for d in (dir_a, dir_b))
-    shorter, longer = sorted((rows_a, rows_b), key=len)
-    if longer[: len(shorter)] != shorter:
+    shorter = min(rows_a, rows_b, key=len)
+    if (rows_a if shorter is rows_b else rows_b)[: len(shorter)] != shorter:
         raise UserError(f"{dir_a} and {dir_b} are not one run: their eval.csv rows differ")
-    return first if rows_a is longer else second
+
+    def length(item: tuple[list[str], dict]) -> tuple[int, int]:
+        return len(item[0]), int(item[1].get("total_steps") or 0)
+
+    return first if length((rows_a, cfg_a)) > length((rows_b, cfg_b)) else second
 
 
 def relabel_runs(
@@ -111,8 +116,8 @@ def relabel_runs(
 
     An override must name a top-level field of :class:`~mcb_maniskill.config.TrainConfig` or
     of the run's config, and a destination must not exist yet, so a typo or a second copy of
-    the same run is refused, not merged. Every run is checked before the first is copied, so
-    bad input leaves ``out`` as it was."""
+    the same run is refused, not merged (so is one directory given twice). Every run is
+    checked before the first is copied, so bad input leaves ``out`` as it was."""
     overrides = dict(overrides or {})
     plan: dict[Path, tuple[Path, dict]] = {}
     for run_dir in run_dirs:
@@ -123,6 +128,8 @@ def relabel_runs(
         if seeds is not None and config["seed"] not in seeds:
             continue
         dest = out / run_dir.name
+        if dest in plan and plan[dest][0].resolve() == run_dir.resolve():
+            raise UserError(f"{run_dir} is given twice")
         if dest in plan and not longest:
             raise UserError(f"two runs named {run_dir.name}: {plan[dest][0]} and {run_dir}")
         if dest.exists():
