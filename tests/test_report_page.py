@@ -15,6 +15,7 @@ from mcb_maniskill.report.page import (
     refresh_page,
     robots_table,
 )
+from mcb_maniskill.report.relabel import relabel_runs
 
 ROBOT_LINE = "robot: go2\n"
 
@@ -163,4 +164,25 @@ def test_committed_long_runs_report_is_what_its_summaries_give(tmp_path, monkeyp
         assert (tmp_path / name).read_text() == (committed / name).read_text(), (
             f"stale {name}: python scripts/report.py docs/results/long_runs/hard_v3_80k "
             "--out docs/results/long_runs/report"
+        )
+
+
+def test_committed_v5_long_report_is_what_its_summaries_give(tmp_path, monkeypatch):
+    """docs/results/long_runs/hard_v5_report's tables are up to date with the v5 summaries,
+    each run at its longest (the relabel_runs.py --longest copy the page's commands make)."""
+    results = ROOT / "docs" / "results"
+    sources = [
+        *sorted((results / "runs" / "hard_v5").iterdir()),
+        *sorted((results / "long_runs" / "hard_v5_60k").iterdir()),
+        *sorted((results / "long_runs" / "hard_v5_100k").iterdir()),
+    ]
+    monkeypatch.chdir(tmp_path)  # the report names its runs' directory as given
+    copies = Path("runs", "side", "long")
+    relabel_runs(sources, copies, longest=True)
+    report.report_sweep(copies, tmp_path / "out")
+    committed = results / "long_runs" / "hard_v5_report"
+    assert _tables(committed) == _tables(tmp_path / "out")
+    for name in _tables(committed):
+        assert (tmp_path / "out" / name).read_text() == (committed / name).read_text(), (
+            f"stale {name}: see the v5 side commands at the end of docs/results.md"
         )
