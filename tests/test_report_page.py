@@ -153,18 +153,24 @@ def _tables(root: Path) -> list[Path]:
     return sorted(p.relative_to(root) for p in root.rglob("*") if p.suffix in {".md", ".csv"})
 
 
+def _assert_same_tables(committed: Path, fresh: Path, how: str) -> None:
+    """Every .md and .csv of a committed report equals the one just regenerated."""
+    assert _tables(committed) == _tables(fresh)
+    for name in _tables(committed):
+        assert (fresh / name).read_text() == (committed / name).read_text(), f"stale {name}: {how}"
+
+
 def test_committed_long_runs_report_is_what_its_summaries_give(tmp_path, monkeypatch):
     """docs/results/long_runs/report's tables are up to date with the summaries beside it."""
     monkeypatch.chdir(ROOT)  # the report names its runs' directory as given
     long_runs = Path("docs", "results", "long_runs")
     report.report_sweep(long_runs / "hard_v3_80k", tmp_path)
-    committed = ROOT / long_runs / "report"
-    assert _tables(committed) == _tables(tmp_path)
-    for name in _tables(committed):
-        assert (tmp_path / name).read_text() == (committed / name).read_text(), (
-            f"stale {name}: python scripts/report.py docs/results/long_runs/hard_v3_80k "
-            "--out docs/results/long_runs/report"
-        )
+    _assert_same_tables(
+        ROOT / long_runs / "report",
+        tmp_path,
+        "python scripts/report.py docs/results/long_runs/hard_v3_80k "
+        "--out docs/results/long_runs/report",
+    )
 
 
 def test_committed_v5_long_report_is_what_its_summaries_give(tmp_path, monkeypatch):
@@ -180,9 +186,8 @@ def test_committed_v5_long_report_is_what_its_summaries_give(tmp_path, monkeypat
     copies = Path("runs", "side", "long")
     relabel_runs(sources, copies, longest=True)
     report.report_sweep(copies, tmp_path / "out")
-    committed = results / "long_runs" / "hard_v5_report"
-    assert _tables(committed) == _tables(tmp_path / "out")
-    for name in _tables(committed):
-        assert (tmp_path / "out" / name).read_text() == (committed / name).read_text(), (
-            f"stale {name}: see the v5 side commands at the end of docs/results.md"
-        )
+    _assert_same_tables(
+        results / "long_runs" / "hard_v5_report",
+        tmp_path / "out",
+        "see the v5 side commands at the end of docs/results.md",
+    )

@@ -88,14 +88,14 @@ def _longer_of(first: tuple[Path, dict], second: tuple[Path, dict]) -> tuple[Pat
     if differ:
         raise UserError(f"{dir_a} and {dir_b} are not one run: {'; '.join(differ)}")
     rows_a, rows_b = ((d / "eval.csv").read_text().splitlines() for d in (dir_a, dir_b))
-    shorter = min(rows_a, rows_b, key=len)
-    if (rows_a if shorter is rows_b else rows_b)[: len(shorter)] != shorter:
+    common = min(len(rows_a), len(rows_b))
+    if rows_a[:common] != rows_b[:common]:
         raise UserError(f"{dir_a} and {dir_b} are not one run: their eval.csv rows differ")
-
-    def length(item: tuple[list[str], dict]) -> tuple[int, int]:
-        return len(item[0]), int(item[1].get("total_steps") or 0)
-
-    return first if length((rows_a, cfg_a)) > length((rows_b, cfg_b)) else second
+    length_a, length_b = (
+        (len(rows), int(cfg.get("total_steps") or 0))
+        for rows, cfg in ((rows_a, cfg_a), (rows_b, cfg_b))
+    )
+    return first if length_a > length_b else second
 
 
 def relabel_runs(
