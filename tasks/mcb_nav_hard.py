@@ -280,7 +280,7 @@ class MCBNavHardShortEnv(MCBNavHardTightEnv):
       52,500), 5 of them inside the 25,000-40,000 aimed for; the same seeds average 46,500
       on ``MCBNavHard-v3`` (4 censored) and on ``MCBNavHard-v0`` 42,250 (2 censored). So
       this pair meets the random-policy aim and misses the other on average by 1,250
-      steps. Seeds 10-30, run later, give 41,774 over all 31 (9 censored), still above
+      steps. Seeds 10-34, run later, give 41,071 over all 35 (9 censored), still above
       40,000. The runs are in docs/results.md.
     """
 
