@@ -28,6 +28,7 @@ ENV_PAIRS: dict[str, tuple[str, str]] = {
     "MCBNavHardV3": ("MCBNavHard-v3", "MCBNavHardUnseen-v3"),
     "MCBNavHardV4": ("MCBNavHard-v4", "MCBNavHardUnseen-v4"),
     "MCBNavHardV5": ("MCBNavHard-v5", "MCBNavHardUnseen-v5"),
+    "MCBNavHardV6": ("MCBNavHard-v6", "MCBNavHardUnseen-v6"),
 }
 """Task pairs: name -> (training family, unseen family). A run trains on one env id and
 is evaluated on env ids of the same pair (by default both)."""

@@ -1,8 +1,8 @@
 """ManiSkill navigation tasks; importing this package registers MCBNav-v0,
 MCBNavUnseen-v0 and the hard pairs MCBNavHard-v0 / MCBNavHardUnseen-v0, MCBNavHard-v1 /
 MCBNavHardUnseen-v1, MCBNavHard-v2 / MCBNavHardUnseen-v2, MCBNavHard-v3 /
-MCBNavHardUnseen-v3, MCBNavHard-v4 / MCBNavHardUnseen-v4 and MCBNavHard-v5 /
-MCBNavHardUnseen-v5."""
+MCBNavHardUnseen-v3, MCBNavHard-v4 / MCBNavHardUnseen-v4, MCBNavHard-v5 /
+MCBNavHardUnseen-v5 and MCBNavHard-v6 / MCBNavHardUnseen-v6."""
 
 import agents  # noqa: F401  (registers the robots the tasks use)
 
@@ -11,6 +11,8 @@ from .mcb_nav_hard import (
     MCBNavHardDenseEnv,
     MCBNavHardDenseUnseenEnv,
     MCBNavHardEnv,
+    MCBNavHardNearEnv,
+    MCBNavHardNearUnseenEnv,
     MCBNavHardShortEnv,
     MCBNavHardShortUnseenEnv,
     MCBNavHardSparseEnv,
@@ -28,6 +30,8 @@ __all__ = [
     "MCBNavHardDenseEnv",
     "MCBNavHardDenseUnseenEnv",
     "MCBNavHardEnv",
+    "MCBNavHardNearEnv",
+    "MCBNavHardNearUnseenEnv",
     "MCBNavHardShortEnv",
     "MCBNavHardShortUnseenEnv",
     "MCBNavHardSparseEnv",

@@ -120,6 +120,13 @@ class Layout:
         return grid[keep].astype(np.float32)
 
 
+def has_partner_between(points: np.ndarray, near: float, far: float) -> np.ndarray:
+    """``[F]`` whether another of ``points`` [F, 2] lies between ``near`` and ``far`` away
+    (both included), by the all-pairs test (``F`` is at most a few thousand spawn points)."""
+    distance = np.linalg.norm(points[:, None] - points[None], axis=-1)
+    return ((distance >= near) & (distance <= far)).any(axis=1)
+
+
 def polygon_edges(polygons: list[np.ndarray]) -> np.ndarray:
     """The edges of closed polygons ``[V_i, 2]`` as one ``[S, 4]`` array of ``(x0, y0, x1,
     y1)`` rows, in the polygons' dtype."""

@@ -20,7 +20,13 @@ from mani_skill.utils.structs.types import GPUMemoryConfig, SimConfig
 
 from agents import MobileBase
 
-from .geometry import Layout, has_distant_partner, point_clearance, prism_mesh
+from .geometry import (
+    Layout,
+    has_distant_partner,
+    has_partner_between,
+    point_clearance,
+    prism_mesh,
+)
 from .lidar import SegmentPlanes, cast_rays
 from .scenes import layout_scale, make_layout
 
@@ -101,7 +107,8 @@ class MCBNavEnv(BaseEnv):
       unseen families, turtlebot2 for the hard ones) the whole layout is zoomed by
       ``layout_scale`` (:func:`tasks.scenes.layout_scale`), 1 for turtlebot2 everywhere;
     - on every global reset: a start position and goal on the collision-free reachable
-      region, at least ``MIN_START_GOAL_DISTANCE`` apart, and a uniform start heading.
+      region, at least ``MIN_START_GOAL_DISTANCE`` and at most ``MAX_START_GOAL_DISTANCE``
+      apart, and a uniform start heading.
 
     **Success Conditions:**
     - the base centre is within ``GOAL_RADIUS`` of the goal without a collision.
@@ -147,6 +154,7 @@ class MCBNavEnv(BaseEnv):
     ARENA_HALF_SIZE = 3.5
     GOAL_RADIUS = 0.3
     MIN_START_GOAL_DISTANCE = 3.5
+    MAX_START_GOAL_DISTANCE = float("inf")
     SPAWN_MARGIN = 0.12
     START_GAP_MAX = float("inf")
     MAX_SPAWN_POINTS = 1024
@@ -265,9 +273,14 @@ class MCBNavEnv(BaseEnv):
 
     def _spawn_pairs(self, free: np.ndarray, layout: Layout, env_index: int) -> np.ndarray:
         """Spawn points ``[F, 3]``: x, y and whether the point may start an episode: a goal
-        at least the minimum distance away exists and the footprint's gap to the nearest
-        edge is at most ``START_GAP_MAX``; raises if the layout leaves no such start."""
-        can_start = has_distant_partner(free, self.MIN_START_GOAL_DISTANCE)
+        at a start/goal distance the task allows exists and the footprint's gap to the
+        nearest edge is at most ``START_GAP_MAX``; raises if the layout leaves no such
+        start."""
+        near, far = self.MIN_START_GOAL_DISTANCE, self.MAX_START_GOAL_DISTANCE
+        if np.isfinite(far):
+            can_start, apart = has_partner_between(free, near, far), f"{near}-{far} m"
+        else:
+            can_start, apart = has_distant_partner(free, near), f"{near} m"
         tight = ""
         if np.isfinite(self.START_GAP_MAX):
             gap = point_clearance(free, layout.segments()) - self.agent.footprint.bounding_radius
@@ -276,8 +289,7 @@ class MCBNavEnv(BaseEnv):
         if not can_start.any():
             raise ValueError(
                 f"layout {env_index} (seed {self.layout_seed}, offset {self.layout_offset}) "
-                f"leaves no collision-free start/goal pair {self.MIN_START_GOAL_DISTANCE} m "
-                f"apart{tight}"
+                f"leaves no collision-free start/goal pair {apart} apart{tight}"
             )
         return np.c_[free, can_start.astype(np.float32)]
 
@@ -308,10 +320,11 @@ class MCBNavEnv(BaseEnv):
         b = len(env_idx)
         start = torch.multinomial(self.spawn_can_start[env_idx].float(), 1).squeeze(1)
         start_xy = self.spawn_xy[env_idx, start]
-        far = (self.spawn_xy[env_idx] - start_xy[:, None]).norm(
-            dim=-1
-        ) >= self.MIN_START_GOAL_DISTANCE
-        goal = torch.multinomial((far & self.spawn_valid[env_idx]).float(), 1).squeeze(1)
+        distance = (self.spawn_xy[env_idx] - start_xy[:, None]).norm(dim=-1)
+        apart = (distance >= self.MIN_START_GOAL_DISTANCE) & (
+            distance <= self.MAX_START_GOAL_DISTANCE
+        )
+        goal = torch.multinomial((apart & self.spawn_valid[env_idx]).float(), 1).squeeze(1)
         self.goal[env_idx] = self.spawn_xy[env_idx, goal]
         yaw = (torch.rand(b, device=self.device) * 2 - 1) * torch.pi
         self.agent.robot.set_qpos(torch.cat([start_xy, yaw[:, None]], dim=1))

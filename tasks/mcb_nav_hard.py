@@ -1,7 +1,7 @@
 """The hard task pairs: ``MCBNav-v0``'s navigation task in denser, trapped layouts
 (``MCBNavHard-v0``), with the floor filled (v1, v2), every start in clutter (v3) or fewer
-shapes and starts closer still (v4) or shorter tasks from v3's starts (v5), each with its
-unseen family."""
+shapes and starts closer still (v4), shorter tasks from v3's starts (v5) or v5's with
+far goals left out (v6), each with its unseen family."""
 
 from mani_skill.utils.registration import register_env
 
@@ -300,3 +300,35 @@ class MCBNavHardShortUnseenEnv(MCBNavHardTightUnseenEnv):
     """
 
     MIN_START_GOAL_DISTANCE = 2.0
+
+
+@register_env("MCBNavHard-v6", max_episode_steps=MAX_EPISODE_STEPS)
+class MCBNavHardNearEnv(MCBNavHardShortEnv):
+    """
+    **Task Description:**
+    ``MCBNavHard-v5`` with its far goals left out: the same layouts, the same starts in
+    clutter (a footprint gap to the nearest edge of at most 0.15 m) and a goal 2.0-3.0 m
+    from the start (``MAX_START_GOAL_DISTANCE``; v5: no upper bound). A separate version,
+    so that the runs on the other hard pairs keep their tasks.
+
+    **Randomizations:** as ``MCBNavHard-v5``, with goals at most 3.0 m away.
+
+    **Success Conditions:** as ``MCBNav-v0``.
+    """
+
+    MAX_START_GOAL_DISTANCE = 3.0
+
+
+@register_env("MCBNavHardUnseen-v6", max_episode_steps=MAX_EPISODE_STEPS)
+class MCBNavHardNearUnseenEnv(MCBNavHardShortUnseenEnv):
+    """
+    **Task Description:**
+    The unseen family of the v6 hard pair: ``MCBNavHardUnseen-v5``'s layouts and starts,
+    with goals 2.0-3.0 m from the start, as in ``MCBNavHard-v6``.
+
+    **Randomizations:** as ``MCBNavHard-v6``.
+
+    **Success Conditions:** as ``MCBNav-v0``.
+    """
+
+    MAX_START_GOAL_DISTANCE = 3.0
