@@ -124,6 +124,7 @@ def has_partner_between(points: np.ndarray, near: float, far: float) -> np.ndarr
     """``[F]`` whether another of ``points`` [F, 2] lies between ``near`` and ``far`` away
     (both included), by the all-pairs test (``F`` is at most a few thousand spawn points)."""
     distance = np.linalg.norm(points[:, None] - points[None], axis=-1)
+    np.fill_diagonal(distance, np.nan)  # a point is not its own partner
     return ((distance >= near) & (distance <= far)).any(axis=1)
 
 

@@ -145,6 +145,12 @@ class FarGoalEnv(MCBNavEnv):
     MIN_START_GOAL_DISTANCE = 100.0
 
 
+class EmptyGoalRangeEnv(MCBNavEnv):
+    """Goals at least 3.5 m and at most 1.0 m away: no distance is both."""
+
+    MAX_START_GOAL_DISTANCE = 1.0
+
+
 class BlockedEnv(MCBNavEnv):
     """A layout whose single obstacle fills the arena: no free point at all."""
 
@@ -162,3 +168,8 @@ def test_impossible_layout_raises_instead_of_hanging(monkeypatch, env_class):
     monkeypatch.setitem(DESIGN_RADII, "test_blocked", 0.25)  # a family has a design radius
     with deadline(60), pytest.raises(ValueError, match="no collision-free start/goal pair"):
         env_class(**CPU_KWARGS)
+
+
+def test_an_empty_start_goal_distance_range_is_named_in_the_error():
+    with pytest.raises(ValueError, match="no collision-free start/goal pair 3.5-1.0 m apart"):
+        EmptyGoalRangeEnv(**CPU_KWARGS)

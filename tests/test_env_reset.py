@@ -32,6 +32,8 @@ FAMILY_OF = {
     "MCBNavHardUnseen-v4": "sparse_hard_unseen",
     "MCBNavHard-v5": "hard",
     "MCBNavHardUnseen-v5": "hard_unseen",
+    "MCBNavHard-v6": "hard",
+    "MCBNavHardUnseen-v6": "hard_unseen",
 }
 ROBOT_DIAMETER = 0.36
 HALF_SIZE = MCBNavEnv.ARENA_HALF_SIZE  # the layouts the envs build
@@ -142,22 +144,50 @@ def test_sparse_pair_starts_closer_to_an_edge_than_v3(twins, env_id):
     assert_starts_within_the_gap_limit(env, start_gaps(twins[env_id][0]))
 
 
+def goal_distances(env, episodes: int = 30) -> list[float]:
+    """The start/goal distance of each of ``episodes`` resets."""
+    distances = []
+    for seed in range(episodes):
+        env.reset(seed=seed)
+        u = env.unwrapped
+        distances.append((u.goal - u.agent.pose2d[:, :2]).norm().item())
+    return distances
+
+
+def assert_keeps_layout_and_starts(twins, env_id: str, reference_id: str) -> None:
+    """``env_id`` builds ``reference_id``'s layout and draws its starts within the same gap."""
+    env, reference = twins[env_id][0].unwrapped, twins[reference_id][0].unwrapped
+    assert torch.equal(env.segments, reference.segments)
+    assert env.START_GAP_MAX == reference.START_GAP_MAX
+    assert_starts_within_the_gap_limit(env, start_gaps(twins[env_id][0]))
+
+
 @pytest.mark.parametrize(
     ("short", "tight"),
     [("MCBNavHard-v5", "MCBNavHard-v3"), ("MCBNavHardUnseen-v5", "MCBNavHardUnseen-v3")],
 )
 def test_short_pair_keeps_v3s_layout_and_starts_with_nearer_goals(twins, short, tight):
+    assert_keeps_layout_and_starts(twins, short, tight)
     env, reference = twins[short][0].unwrapped, twins[tight][0].unwrapped
-    assert torch.equal(env.segments, reference.segments)
-    assert env.START_GAP_MAX == reference.START_GAP_MAX
     assert env.MIN_START_GOAL_DISTANCE < reference.MIN_START_GOAL_DISTANCE
-    assert_starts_within_the_gap_limit(env, start_gaps(twins[short][0]))
-    distances = []
-    for seed in range(30):
-        twins[short][0].reset(seed=seed)
-        distances.append((env.goal - env.agent.pose2d[:, :2]).norm().item())
+    distances = goal_distances(twins[short][0])
     assert min(distances) >= env.MIN_START_GOAL_DISTANCE - 1e-4
     assert min(distances) < reference.MIN_START_GOAL_DISTANCE  # goals v3 never draws
+
+
+@pytest.mark.parametrize(
+    ("near", "short"),
+    [("MCBNavHard-v6", "MCBNavHard-v5"), ("MCBNavHardUnseen-v6", "MCBNavHardUnseen-v5")],
+)
+def test_near_pair_keeps_v5s_layout_and_starts_and_drops_its_far_goals(twins, near, short):
+    assert_keeps_layout_and_starts(twins, near, short)
+    env = twins[near][0].unwrapped
+    assert env.MIN_START_GOAL_DISTANCE == twins[short][0].unwrapped.MIN_START_GOAL_DISTANCE
+    distances = goal_distances(twins[near][0])
+    assert env.MIN_START_GOAL_DISTANCE - 1e-4 <= min(distances)
+    assert max(distances) <= env.MAX_START_GOAL_DISTANCE + 1e-4
+    # v5 draws goals that v6 never does
+    assert max(goal_distances(twins[short][0])) > env.MAX_START_GOAL_DISTANCE
 
 
 def test_a_layout_with_no_tight_start_is_refused():

@@ -18,7 +18,12 @@ from mcb_maniskill.config import TrainConfig, resolve
 from mcb_maniskill.evaluation import Evaluator
 from mcb_maniskill.trainer import RESUME_KEYS, _resume_state
 from tasks import MCBNavEnv
-from tasks.geometry import has_distant_partner, point_clearance, points_in_convex
+from tasks.geometry import (
+    has_distant_partner,
+    has_partner_between,
+    point_clearance,
+    points_in_convex,
+)
 from tasks.scenes import FAMILIES
 
 ROOT = Path(__file__).resolve().parent.parent
@@ -78,6 +83,14 @@ def test_spawn_tables_equal_the_dense_computation(family):
         for distance in (3.5, float(np.median(far))):  # the median: many rows fail
             assert np.array_equal(has_distant_partner(free, distance), far >= distance)
     assert has_distant_partner(np.zeros((0, 2), np.float32), 1.0).shape == (0,)
+
+
+def test_partner_between_counts_the_bounds_and_never_the_point_itself():
+    points = np.array([[0.0, 0.0], [2.0, 0.0], [5.0, 0.0]], np.float32)
+    assert has_partner_between(points, 2.0, 2.5).tolist() == [True, True, False]
+    assert has_partner_between(points, 0.0, 1.0).tolist() == [False, False, False]
+    assert has_partner_between(points, 3.0, 5.0).tolist() == [True, True, True]
+    assert has_partner_between(points[:0], 1.0, 2.0).shape == (0,)
 
 
 def make_env(env_id="MCBNav-v0", **kwargs):
