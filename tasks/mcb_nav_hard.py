@@ -308,12 +308,27 @@ class MCBNavHardNearEnv(MCBNavHardShortEnv):
     **Task Description:**
     ``MCBNavHard-v5`` with its far goals left out: the same layouts, the same starts in
     clutter (a footprint gap to the nearest edge of at most 0.15 m) and a goal 2.0-3.0 m
-    from the start (``MAX_START_GOAL_DISTANCE``; v5: no upper bound). A separate version,
-    so that the runs on the other hard pairs keep their tasks.
+    from the start (``MAX_START_GOAL_DISTANCE``; v5: no upper bound). Over 10 training
+    layouts (200 resets each) a start/goal pair lies 2.5 m apart on average (v5, counted
+    the same way: 3.8 m), and its path must cross a divider for 64 % of the pairs (v5:
+    79 %) and both dividers for 1 % (v5: 26 %). A separate version, so that the runs on
+    the other hard pairs keep their tasks.
 
     **Randomizations:** as ``MCBNavHard-v5``, with goals at most 3.0 m away.
 
     **Success Conditions:** as ``MCBNav-v0``.
+
+    **Calibration** (CPU, 2026-12-25):
+    - ``python scripts/random_collisions.py MCBNavHard-v6 MCBNavHardUnseen-v6 --layouts 20
+      --steps 2000``: a uniformly random policy collides 0.0867 times per step here and
+      0.0961 on ``MCBNavHardUnseen-v6``, 2.05x and 2.37x the MCBNav pair's 0.0423 and
+      0.0406 (v5: 0.0869 and 0.0961).
+    - ``python scripts/train.py env_id=MCBNavHard-v6 method=scr seed=S total_steps=50000``
+      (seeds 0-9): SCR first reaches 80 % SR on this family at 20,000-45,000 steps for
+      all ten seeds, 7 of them inside the 25,000-40,000 aimed for: 33,250 [28,500, 37,750]
+      on average (95 % bootstrap interval over seeds), against 41,250 for the same seeds
+      on ``MCBNavHard-v5`` (two censored; 42,750 measured) and 10,000-17,500 on
+      ``MCBNav-v0``. So this pair meets both aims. The runs are in docs/results.md.
     """
 
     MAX_START_GOAL_DISTANCE = 3.0
