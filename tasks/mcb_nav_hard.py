@@ -309,10 +309,11 @@ class MCBNavHardNearEnv(MCBNavHardShortEnv):
     ``MCBNavHard-v5`` with its far goals left out: the same layouts, the same starts in
     clutter (a footprint gap to the nearest edge of at most 0.15 m) and a goal 2.0-3.0 m
     from the start (``MAX_START_GOAL_DISTANCE``; v5: no upper bound). Over 10 training
-    layouts (200 resets each) a start/goal pair lies 2.5 m apart on average (v5, counted
-    the same way: 3.8 m), and its path must cross a divider for 64 % of the pairs (v5:
-    79 %) and both dividers for 1 % (v5: 26 %). A separate version, so that the runs on
-    the other hard pairs keep their tasks.
+    layouts (200 resets each) a start/goal pair lies 2.5 m apart on average, and its path
+    must cross a divider for 64 % of the pairs and both dividers for 1 % (v5 by this
+    count: 3.8 m, 79 % and 26 %; its docstring's figures come from another draw of
+    tasks). A separate version, so that the runs on the other hard pairs keep their
+    tasks.
 
     **Randomizations:** as ``MCBNavHard-v5``, with goals at most 3.0 m away.
 
