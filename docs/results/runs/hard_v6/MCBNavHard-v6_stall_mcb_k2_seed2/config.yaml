@@ -1,0 +1,42 @@
+env_id: MCBNavHard-v6
+robot: turtlebot2
+seed: 2
+method: mcb_k2
+collision_budget: 2
+pf_tau_deg: null
+num_envs: 1
+sim_backend: physx_cpu
+device: cpu
+total_steps: 50000
+eval_every: 2500
+eval_episodes: 50
+eval_layouts: 1
+eval_env_ids:
+- MCBNavHard-v6
+- MCBNavHardUnseen-v6
+contact_model: stall
+eval_seed: 10000
+layout_seed: 0
+num_beams: 36
+lidar_range: 4.0
+steps_per_epoch: 1
+updates_per_epoch: 1
+learning_starts: 1000
+buffer_size: 200000
+torch_threads: 1
+log_every: 1000
+resume: false
+record_eval_episodes: 0
+record_train_episodes: 0
+sac:
+  hidden_dim: 100
+  num_layers: 4
+  actor_lr: 0.0003
+  critic_lr: 0.0003
+  alpha_lr: 0.0003
+  gamma: 0.99
+  tau: 0.005
+  batch_size: 256
+  init_alpha: 0.2
+  target_entropy: null
+  init_beta: -0.5
